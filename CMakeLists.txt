@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.16)
+project(kresling_crawl C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
+pkg_check_modules(LIBCONFIG REQUIRED IMPORTED_TARGET libconfig)
+pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
+
+set(KC_WARNINGS -Wall -Wextra -pedantic -Wshadow -Wconversion -Werror=implicit-function-declaration)
+set(KC_SAN_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+option(KC_SANITIZE_TESTS "Also build and run every test under ASan+UBSan" ON)
+
+set(KC_MODEL_SOURCES model/status.c model/kresling.c model/chain.c model/cycle.c)
+set(KC_SIM_SOURCES sim/scene.c sim/schema.c sim/report.c)
+
+# kc_add_libs(SUFFIX FLAGS...): the model and sim libraries, once per build flavour.
+function(kc_add_libs suffix)
+  add_library(kc_model${suffix} STATIC ${KC_MODEL_SOURCES})
+  target_include_directories(kc_model${suffix} PUBLIC ${CMAKE_SOURCE_DIR})
+  target_compile_options(kc_model${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
+  target_link_libraries(kc_model${suffix} PUBLIC PkgConfig::GSL m)
+  target_link_options(kc_model${suffix} INTERFACE ${ARGN})
+  add_library(kc_sim${suffix} STATIC ${KC_SIM_SOURCES})
+  target_compile_options(kc_sim${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
+  target_link_libraries(kc_sim${suffix} PUBLIC kc_model${suffix} PkgConfig::LIBCONFIG
+                        PkgConfig::JANSSON)
+endfunction()
+
+kc_add_libs("")
+add_executable(crawl sim/crawl.c)
+target_compile_options(crawl PRIVATE ${KC_WARNINGS})
+target_link_libraries(crawl PRIVATE kc_sim)
+
+if(KC_SANITIZE_TESTS)
+  kc_add_libs("_san" ${KC_SAN_FLAGS})
+  add_executable(crawl_san sim/crawl.c)
+  target_compile_options(crawl_san PRIVATE ${KC_WARNINGS} ${KC_SAN_FLAGS})
+  target_link_libraries(crawl_san PRIVATE kc_sim_san)
+endif()
+
+add_executable(bench_path tests/bench_path.c)
+target_compile_options(bench_path PRIVATE ${KC_WARNINGS})
+target_link_libraries(bench_path PRIVATE kc_sim)
+
+enable_testing()
+add_subdirectory(tests)

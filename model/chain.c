@@ -1,0 +1,1064 @@
+/* Equilibrium paths of a chain of bistable segments: see chain.h for the method. */
+#include "model/chain.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <gsl/gsl_eigen.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_linalg.h>
+#include <gsl/gsl_matrix.h>
+#include <gsl/gsl_roots.h>
+
+#define FOLD_SAMPLES 24     /* samples of the fold function between two events */
+#define RAY_SAMPLES 256     /* samples of the energy slope along a jump's descent ray */
+#define MAX_EVENTS 10000    /* safety bound on events per path */
+#define MAX_INTERVALS 6     /* monotone pieces of K E'(l) per segment */
+
+/* ---------------------------------------------------------------- segment helpers */
+
+static double seg_F(const kc_segment *s, double l)
+{
+    double dE;
+    kc_energy(s, l, NULL, &dE, NULL);
+    return s->p.K * dE;
+}
+
+static double seg_h(const kc_segment *s, double l)
+{
+    double d2E;
+    kc_energy(s, l, NULL, NULL, &d2E);
+    return s->p.K * d2E;
+}
+
+static int seg_n_intervals(const kc_segment *s)
+{
+    return s->n_infl + 1;
+}
+
+static double seg_break(const kc_segment *s, int k)
+{
+    return k == 0 ? s->lo : (k > s->n_infl ? s->hi : s->infl[k - 1]);
+}
+
+/* +1 if K E' increases on interval k, -1 if it decreases (negative stiffness). */
+static int seg_sign(const kc_segment *s, int k)
+{
+    double a = seg_break(s, k), b = seg_break(s, k + 1);
+    return seg_h(s, 0.5 * (a + b)) >= 0.0 ? 1 : -1;
+}
+
+static int seg_interval_of(const kc_segment *s, double l)
+{
+    int k = 0;
+    while (k < s->n_infl && l > s->infl[k])
+        k++;
+    return k;
+}
+
+typedef struct {
+    double (*f)(double, void *);
+    void *ctx;
+} fn1;
+
+/* Root of f on [a, b] with a sign change, by GSL Brent to full precision. */
+static double root_bracketed(double (*f)(double, void *), void *ctx, double a, double b)
+{
+    double fa = f(a, ctx), fb = f(b, ctx);
+    if (fa == 0.0)
+        return a;
+    if (fb == 0.0)
+        return b;
+    if ((fa < 0.0) == (fb < 0.0))
+        return fabs(fa) < fabs(fb) ? a : b; /* no bracket: the nearer end */
+    gsl_function F = {f, ctx};
+    gsl_root_fsolver *r = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
+    double x = 0.5 * (a + b);
+    if (r && gsl_root_fsolver_set(r, &F, fmin(a, b), fmax(a, b)) == GSL_SUCCESS) {
+        for (int it = 0; it < 300; it++) {
+            if (gsl_root_fsolver_iterate(r) != GSL_SUCCESS)
+                break;
+            x = gsl_root_fsolver_root(r);
+            if (gsl_root_test_interval(gsl_root_fsolver_x_lower(r), gsl_root_fsolver_x_upper(r),
+                                       1e-300, 2.0 * DBL_EPSILON) == GSL_SUCCESS)
+                break;
+        }
+    }
+    gsl_root_fsolver_free(r);
+    return x;
+}
+
+typedef struct {
+    const kc_segment *s;
+    double F;
+} inv_ctx;
+
+static double inv_fn(double l, void *v)
+{
+    inv_ctx *c = v;
+    return seg_F(c->s, l) - c->F;
+}
+
+/* Length on interval k of s where K E' = F (K E' is monotone there). Ends with an
+ * infinite force (the geometric maximum) are approached until the bracket closes. */
+static double seg_inverse(const kc_segment *s, int k, double F)
+{
+    inv_ctx ctx = {s, F};
+    double a = seg_break(s, k), b = seg_break(s, k + 1);
+    double fa = seg_F(s, a) - F, fb = seg_F(s, b) - F;
+    if (fa == 0.0)
+        return a;
+    if (fb == 0.0)
+        return b;
+    if (!isfinite(fb) || !isfinite(fa)) {
+        int at_b = !isfinite(fb);
+        double end = at_b ? b : a, other = at_b ? a : b, fo = at_b ? fa : fb;
+        if ((fo < 0.0) == ((at_b ? fb : fa) < 0.0))
+            return other; /* F outside the range: the finite end is the nearest */
+        double d = 1e-3 * (end - other);
+        double x = end - d, fx = inv_fn(x, &ctx);
+        while ((fx < 0.0) == (fo < 0.0) && fabs(d) > 8.0 * DBL_EPSILON * fabs(end)) {
+            other = x;
+            d /= 16.0;
+            x = end - d;
+            fx = inv_fn(x, &ctx);
+        }
+        if ((fx < 0.0) == (fo < 0.0))
+            return end;
+        return root_bracketed(inv_fn, &ctx, other, x);
+    }
+    return root_bracketed(inv_fn, &ctx, a, b);
+}
+
+/* ---------------------------------------------------------------- chain */
+
+double kc_chain_energy(const kc_chain *c, const double *l)
+{
+    double E = 0.0;
+    for (int i = 0; i < c->n; i++)
+        E += c->seg[i].p.K * kc_energy_E(&c->seg[i], l[i]);
+    return E;
+}
+
+int kc_chain_init(kc_chain *c, const kc_segment *segs, int n)
+{
+    if (n < 1 || n > KC_CHAIN_MAX)
+        return KC_EDOM;
+    memset(c, 0, sizeof *c);
+    c->n = n;
+    c->force_scale = 0.0;
+    for (int i = 0; i < n; i++) {
+        c->seg[i] = segs[i];
+        if (!segs[i].bistable || segs[i].n_infl + 1 > MAX_INTERVALS)
+            return KC_ENOTBISTABLE;
+        c->lt_contracted += fmax(segs[i].p.L0, segs[i].lo);
+        c->lt_extended += fmin(segs[i].l1, segs[i].hi);
+        for (int k = 0; k < segs[i].n_infl; k++)
+            c->force_scale = fmax(c->force_scale, fabs(seg_F(&segs[i], segs[i].infl[k])));
+    }
+    if (!(c->force_scale > 0.0))
+        c->force_scale = 1.0;
+    return KC_OK;
+}
+
+static double tol_force(const kc_chain *c)
+{
+    return 1e-9 * c->force_scale;
+}
+
+/* Constrained Hessian over the free set is positive definite: Cholesky of
+ * P H P + c 1 1^T / m, P the projector onto sum(dl) = 0. */
+static int hessian_pd(const double *h, int m)
+{
+    if (m <= 1)
+        return 1;
+    double hmax = 0.0;
+    for (int i = 0; i < m; i++) {
+        if (!isfinite(h[i]))
+            return 0;
+        hmax = fmax(hmax, fabs(h[i]));
+    }
+    gsl_matrix *A = gsl_matrix_alloc((size_t)m, (size_t)m);
+    if (!A)
+        return 0;
+    double mean_all = 0.0;
+    for (int i = 0; i < m; i++)
+        mean_all += h[i];
+    mean_all /= (double)m * (double)m;
+    double shift = (hmax + 1.0) / m;
+    for (int i = 0; i < m; i++)
+        for (int j = 0; j < m; j++) {
+            /* (P H P)_ij = h_i d_ij - (h_i + h_j)/m + sum(h)/m^2 */
+            double v = (i == j ? h[i] : 0.0) - (h[i] + h[j]) / m + mean_all + shift;
+            gsl_matrix_set(A, (size_t)i, (size_t)j, v);
+        }
+    int ok = gsl_linalg_cholesky_decomp1(A) == GSL_SUCCESS;
+    gsl_matrix_free(A);
+    return ok;
+}
+
+int kc_state_check(const kc_chain *c, kc_sample *s, double *resid)
+{
+    double h[KC_CHAIN_MAX], Fsum = 0.0;
+    int m = 0;
+    s->n_negative = 0;
+    for (int i = 0; i < c->n; i++) {
+        if (s->stop[i])
+            continue;
+        double hi = seg_h(&c->seg[i], s->l[i]);
+        Fsum += seg_F(&c->seg[i], s->l[i]);
+        h[m++] = hi;
+        if (hi < 0.0)
+            s->n_negative++;
+    }
+    double F = m ? Fsum / m : NAN, r = 0.0;
+    int ok = 1;
+    for (int i = 0; i < c->n; i++) {
+        double Fi = seg_F(&c->seg[i], s->l[i]);
+        if (!s->stop[i])
+            r = fmax(r, fabs(Fi - F));
+        else if (isnan(F))
+            F = Fi;
+    }
+    double tol = tol_force(c);
+    for (int i = 0; i < c->n && !isnan(F); i++) {
+        double Fi = seg_F(&c->seg[i], s->l[i]);
+        if ((s->stop[i] < 0 && Fi < F - tol) || (s->stop[i] > 0 && Fi > F + tol))
+            ok = 0;
+    }
+    s->F = F;
+    s->E = kc_chain_energy(c, s->l);
+    s->stable = ok && r <= tol && hessian_pd(h, m);
+    if (resid)
+        *resid = r;
+    return s->stable ? KC_OK : KC_EUNSTABLE;
+}
+
+/* ---------------------------------------------------------------- tracker state */
+
+typedef struct {
+    const kc_chain *c;
+    double lt, F;
+    double l[KC_CHAIN_MAX];
+    int stop[KC_CHAIN_MAX];
+    int br[KC_CHAIN_MAX];
+    int leader; /* free segment whose length parametrises the branch; -1: none free */
+} trk;
+
+static double stop_len(const kc_segment *s, int side)
+{
+    return side < 0 ? s->lo : s->hi;
+}
+
+static void trk_pick_leader(trk *t)
+{
+    t->leader = -1;
+    for (int i = 0; i < t->c->n; i++) {
+        if (t->stop[i])
+            continue;
+        if (t->leader < 0 || seg_sign(&t->c->seg[i], t->br[i]) < 0)
+            t->leader = i;
+    }
+}
+
+/* Fill the state at leader length s; returns the total length. */
+static double trk_set(trk *t, double s)
+{
+    const kc_chain *c = t->c;
+    int L = t->leader;
+    t->l[L] = s;
+    t->F = seg_F(&c->seg[L], s);
+    double lt = 0.0;
+    for (int i = 0; i < c->n; i++) {
+        if (t->stop[i])
+            t->l[i] = stop_len(&c->seg[i], t->stop[i]);
+        else if (i != L)
+            t->l[i] = seg_inverse(&c->seg[i], t->br[i], t->F);
+        lt += t->l[i];
+    }
+    t->lt = lt;
+    return lt;
+}
+
+typedef struct {
+    trk *t;
+    double target;
+} lt_ctx;
+
+static double lt_fn(double s, void *v)
+{
+    lt_ctx *x = v;
+    return trk_set(x->t, s) - x->target;
+}
+
+/* d lt / d s along the branch: 1 + h_L sum_{i != L} 1 / h_i; <= 0 is a fold. */
+static double fold_fn(double s, void *v)
+{
+    trk *t = ((lt_ctx *)v)->t;
+    trk_set(t, s);
+    const kc_chain *c = t->c;
+    int L = t->leader;
+    double hL = seg_h(&c->seg[L], s), sum = 0.0;
+    for (int i = 0; i < c->n; i++)
+        if (!t->stop[i] && i != L)
+            sum += 1.0 / seg_h(&c->seg[i], t->l[i]);
+    double g = 1.0 + hL * sum;
+    return isfinite(g) ? g : -1.0;
+}
+
+static void trk_sample(const trk *t, kc_sample *s)
+{
+    memset(s, 0, sizeof *s);
+    s->lt = t->lt;
+    for (int i = 0; i < t->c->n; i++) {
+        s->l[i] = t->l[i];
+        s->stop[i] = t->stop[i];
+    }
+    kc_state_check(t->c, s, NULL);
+}
+
+static int path_push(kc_path *p, const kc_chain *c, const kc_sample *s)
+{
+    if (p->n_samples == p->cap) {
+        int cap = p->cap ? 2 * p->cap : 256;
+        kc_sample *n = realloc(p->samples, (size_t)cap * sizeof *n);
+        if (!n)
+            return KC_ENOMEM;
+        p->samples = n;
+        p->cap = cap;
+    }
+    kc_sample q = *s;
+    double r;
+    kc_state_check(c, &q, &r);
+    p->max_force_residual = fmax(p->max_force_residual, r);
+    if (q.n_negative > p->max_negative)
+        p->max_negative = q.n_negative;
+    p->samples[p->n_samples++] = q;
+    return KC_OK;
+}
+
+/* Classify lengths x into stops and intervals (x a converged minimum at lt). */
+static void trk_from_lengths(trk *t, const double *x, double lt)
+{
+    const kc_chain *c = t->c;
+    double Fsum = 0.0;
+    int m = 0;
+    for (int i = 0; i < c->n; i++) {
+        const kc_segment *s = &c->seg[i];
+        double tol = 1e-12 * (s->hi - s->lo);
+        t->l[i] = x[i];
+        t->stop[i] = x[i] <= s->lo + tol ? -1 : (x[i] >= s->hi - tol ? 1 : 0);
+        if (!t->stop[i]) {
+            t->br[i] = seg_interval_of(s, x[i]);
+            Fsum += seg_F(s, x[i]);
+            m++;
+        }
+    }
+    /* a segment resting on a stop with a vanishing reaction counts as free */
+    double F = m ? Fsum / m : NAN;
+    for (int i = 0; i < c->n; i++) {
+        if (!t->stop[i] || isnan(F))
+            continue;
+        double Fi = seg_F(&c->seg[i], stop_len(&c->seg[i], t->stop[i]));
+        if (fabs(Fi - F) <= tol_force(c)) {
+            t->br[i] = t->stop[i] < 0 ? 0 : seg_n_intervals(&c->seg[i]) - 1;
+            t->stop[i] = 0;
+        }
+    }
+    t->lt = lt;
+    t->F = F;
+    trk_pick_leader(t);
+}
+
+/* Range of the leader length over which every other free segment stays on its interval. */
+static void trk_leader_range(const trk *t, double *smin, double *smax)
+{
+    const kc_chain *c = t->c;
+    int L = t->leader, kL = t->br[L];
+    const kc_segment *sL = &c->seg[L];
+    double a = seg_break(sL, kL), b = seg_break(sL, kL + 1);
+    double Fa = seg_F(sL, a), Fb = seg_F(sL, b);
+    double Flo = fmin(Fa, Fb), Fhi = fmax(Fa, Fb);
+    for (int i = 0; i < c->n; i++) {
+        if (t->stop[i] || i == L)
+            continue;
+        const kc_segment *s = &c->seg[i];
+        double f1 = seg_F(s, seg_break(s, t->br[i])), f2 = seg_F(s, seg_break(s, t->br[i] + 1));
+        Flo = fmax(Flo, fmin(f1, f2));
+        Fhi = fmin(Fhi, fmax(f1, f2));
+    }
+    double s1 = seg_inverse(sL, kL, Flo), s2 = seg_inverse(sL, kL, Fhi);
+    *smin = fmin(s1, s2);
+    *smax = fmax(s1, s2);
+}
+
+/* Re-solve the configuration exactly at lt from a nearby point (the current leader length):
+ * the bracket grows from there, so the root found is the nearest one on the branch. */
+static int trk_polish(trk *t, double lt)
+{
+    double smin, smax, s0 = t->l[t->leader];
+    trk_leader_range(t, &smin, &smax);
+    lt_ctx x = {t, lt};
+    double f0 = lt_fn(s0, &x);
+    if (f0 == 0.0)
+        return KC_OK;
+    for (double d = 1e-12 * (smax - smin); d < smax - smin; d *= 4.0) {
+        double a = fmax(s0 - d, smin), b = fmin(s0 + d, smax);
+        double fa = lt_fn(a, &x), fb = lt_fn(b, &x);
+        double lo = NAN, hi = NAN;
+        if ((fa < 0.0) != (f0 < 0.0)) {
+            lo = a;
+            hi = s0;
+        } else if ((fb < 0.0) != (f0 < 0.0)) {
+            lo = s0;
+            hi = b;
+        }
+        if (!isnan(lo)) {
+            trk_set(t, root_bracketed(lt_fn, &x, lo, hi));
+            t->lt = lt;
+            return KC_OK;
+        }
+    }
+    return KC_ENOCONV;
+}
+
+/* ---------------------------------------------------------------- local descent */
+
+/* Descent minimisation of E_t at fixed total length from x (feasible), respecting the
+ * stops: active-set projected Newton with a backtracking line search; every accepted
+ * step lowers the energy, so the result lies in the basin x started in. */
+static int descend(const kc_chain *c, double *x)
+{
+    int n = c->n;
+    double hs = c->force_scale / 10.0; /* N/mm: a safe gradient-step stiffness */
+    for (int it = 0; it < 500; it++) {
+        double g[KC_CHAIN_MAX], h[KC_CHAIN_MAX], d[KC_CHAIN_MAX];
+        int fr[KC_CHAIN_MAX];
+        for (int i = 0; i < n; i++) {
+            const kc_segment *s = &c->seg[i];
+            g[i] = seg_F(s, x[i]);
+            h[i] = seg_h(s, x[i]);
+            double tol = 1e-13 * (s->hi - s->lo);
+            fr[i] = x[i] <= s->lo + tol ? -1 : (x[i] >= s->hi - tol ? 1 : 0);
+        }
+        /* free set: off the stops, or on a stop that the projected gradient pulls off */
+        int in[KC_CHAIN_MAX], m = 0;
+        double gbar = 0.0;
+        for (int pass = 0; pass < n + 1; pass++) {
+            double sum = 0.0;
+            m = 0;
+            for (int i = 0; i < n; i++) {
+                in[i] = fr[i] == 0 || (pass > 0 && ((fr[i] < 0 && g[i] < gbar) ||
+                                                    (fr[i] > 0 && g[i] > gbar)));
+                if (in[i]) {
+                    sum += g[i];
+                    m++;
+                }
+            }
+            if (m == 0) {
+                /* all on stops: try freeing the segments that pull away hardest */
+                double gl = INFINITY, gh = -INFINITY;
+                for (int i = 0; i < n; i++) {
+                    if (fr[i] < 0)
+                        gl = fmin(gl, g[i]);
+                    else
+                        gh = fmax(gh, g[i]);
+                }
+                if (gl >= gh - tol_force(c))
+                    return KC_OK; /* reactions all admissible: a minimum on the stops */
+                gbar = 0.5 * (gl + gh);
+                continue;
+            }
+            double nb = sum / m;
+            if (pass > 0 && nb == gbar)
+                break;
+            gbar = nb;
+        }
+        double rmax = 0.0;
+        for (int i = 0; i < n; i++)
+            if (in[i])
+                rmax = fmax(rmax, fabs(g[i] - gbar));
+        if (rmax <= 1e-3 * tol_force(c) || m <= 1)
+            return KC_OK;
+        /* Newton on the free set when its constrained Hessian is positive definite */
+        double hf[KC_CHAIN_MAX];
+        int k = 0;
+        for (int i = 0; i < n; i++)
+            if (in[i])
+                hf[k++] = h[i];
+        int newton = hessian_pd(hf, m);
+        double sg = 0.0, sh = 0.0;
+        for (int i = 0; i < n; i++)
+            if (in[i]) {
+                sg += g[i] / h[i];
+                sh += 1.0 / h[i];
+            }
+        double lam = sg / sh, slope = 0.0;
+        for (int i = 0; i < n; i++) {
+            d[i] = !in[i] ? 0.0 : (newton ? (lam - g[i]) / h[i] : -(g[i] - gbar) / hs);
+            slope += g[i] * d[i];
+        }
+        if (!(slope < 0.0)) {
+            slope = 0.0;
+            for (int i = 0; i < n; i++) {
+                d[i] = in[i] ? -(g[i] - gbar) / hs : 0.0;
+                slope += g[i] * d[i];
+            }
+        }
+        double amax = 1.0;
+        int hit = -1;
+        for (int i = 0; i < n; i++) {
+            const kc_segment *s = &c->seg[i];
+            double a = d[i] < 0.0 ? (s->lo - x[i]) / d[i] : (d[i] > 0.0 ? (s->hi - x[i]) / d[i] : 1.0);
+            if (a < amax) {
+                amax = a;
+                hit = i;
+            }
+        }
+        double E0 = kc_chain_energy(c, x), a = amax, y[KC_CHAIN_MAX];
+        for (int tries = 0; tries < 80; tries++) {
+            for (int i = 0; i < n; i++)
+                y[i] = x[i] + a * d[i];
+            if (a == amax && hit >= 0)
+                y[hit] = d[hit] < 0.0 ? c->seg[hit].lo : c->seg[hit].hi;
+            double E1 = kc_chain_energy(c, y);
+            if (E1 <= E0 + 1e-4 * a * slope || E1 <= E0 - 1e-15 * fabs(E0))
+                break;
+            if (newton && a == fmin(1.0, amax) && E1 <= E0 + 1e-12 * fabs(E0))
+                break; /* a full Newton step where the energy is flat to rounding */
+            a *= 0.5;
+        }
+        double move = 0.0;
+        for (int i = 0; i < n; i++) {
+            move = fmax(move, fabs(y[i] - x[i]));
+            x[i] = y[i];
+        }
+        if (move == 0.0)
+            return KC_OK;
+    }
+    return KC_ENOCONV;
+}
+
+/* ---------------------------------------------------------------- jumps */
+
+/* Unstable direction of the configuration t (free set incl. just-released segments):
+ * the eigenvector of the constrained Hessian with the smallest eigenvalue (GSL). */
+static int unstable_direction(const trk *t, double *v)
+{
+    const kc_chain *c = t->c;
+    int idx[KC_CHAIN_MAX], m = 0;
+    double h[KC_CHAIN_MAX], hmax = 0.0;
+    for (int i = 0; i < c->n; i++) {
+        v[i] = 0.0;
+        if (!t->stop[i]) {
+            double hi = seg_h(&c->seg[i], t->l[i]);
+            if (!isfinite(hi))
+                hi = copysign(1e6 * c->force_scale, hi);
+            h[m] = hi;
+            hmax = fmax(hmax, fabs(hi));
+            idx[m++] = i;
+        }
+    }
+    if (m < 2)
+        return KC_EUNSTABLE;
+    gsl_matrix *A = gsl_matrix_alloc((size_t)m, (size_t)m), *V = gsl_matrix_alloc((size_t)m, (size_t)m);
+    gsl_vector *ev = gsl_vector_alloc((size_t)m);
+    gsl_eigen_symmv_workspace *w = gsl_eigen_symmv_alloc((size_t)m);
+    int status = KC_ENOMEM;
+    if (A && V && ev && w) {
+        double sum = 0.0;
+        for (int i = 0; i < m; i++)
+            sum += h[i];
+        double shift = 10.0 * (hmax + 1.0) / m;
+        for (int i = 0; i < m; i++)
+            for (int j = 0; j < m; j++)
+                gsl_matrix_set(A, (size_t)i, (size_t)j,
+                               (i == j ? h[i] : 0.0) - (h[i] + h[j]) / m + sum / ((double)m * m) + shift);
+        gsl_eigen_symmv(A, ev, V, w);
+        gsl_eigen_symmv_sort(ev, V, GSL_EIGEN_SORT_VAL_ASC);
+        for (int k = 0; k < m; k++)
+            v[idx[k]] = gsl_matrix_get(V, (size_t)k, 0);
+        status = KC_OK;
+    }
+    gsl_eigen_symmv_free(w);
+    gsl_vector_free(ev);
+    gsl_matrix_free(V);
+    gsl_matrix_free(A);
+    return status;
+}
+
+typedef struct {
+    const kc_chain *c;
+    const double *x0, *v;
+} ray_ctx;
+
+static double ray_slope(double tt, void *vc)
+{
+    ray_ctx *r = vc;
+    double s = 0.0;
+    for (int i = 0; i < r->c->n; i++)
+        if (r->v[i] != 0.0)
+            s += seg_F(&r->c->seg[i], r->x0[i] + tt * r->v[i]) * r->v[i];
+    return s;
+}
+
+/* Land a jump: from the state where the tracked minimum ends, follow the energy downhill
+ * at fixed total length. The descent ray along the unstable direction is scanned for the
+ * first point where the energy stops decreasing (no slow gradient flow near the fold),
+ * then a descent minimisation converges and the result is re-solved exactly. */
+static int land(trk *t, const int *released)
+{
+    const kc_chain *c = t->c;
+    int n = c->n;
+    double v[KC_CHAIN_MAX], x0[KC_CHAIN_MAX];
+    int st = unstable_direction(t, v);
+    if (st)
+        return st;
+    for (int i = 0; i < n; i++)
+        x0[i] = t->l[i];
+    /* orientation: a released segment must leave its stop; otherwise downhill */
+    int sign = 0;
+    for (int i = 0; i < n && !sign; i++)
+        if (released[i] && fabs(v[i]) > 1e-6)
+            sign = (v[i] > 0.0) == (released[i] < 0) ? 1 : -1;
+    if (!sign) {
+        double eps = 1e-4, y1[KC_CHAIN_MAX], y2[KC_CHAIN_MAX], scale = 0.0;
+        for (int i = 0; i < n; i++)
+            scale = fmax(scale, c->seg[i].hi - c->seg[i].lo);
+        eps *= scale;
+        for (int i = 0; i < n; i++) {
+            y1[i] = fmin(fmax(x0[i] + eps * v[i], c->seg[i].lo), c->seg[i].hi);
+            y2[i] = fmin(fmax(x0[i] - eps * v[i], c->seg[i].lo), c->seg[i].hi);
+        }
+        sign = kc_chain_energy(c, y1) <= kc_chain_energy(c, y2) ? 1 : -1;
+    }
+    for (int i = 0; i < n; i++)
+        v[i] *= sign;
+    double tmax = INFINITY;
+    for (int i = 0; i < n; i++) {
+        if (v[i] > 0.0)
+            tmax = fmin(tmax, (c->seg[i].hi - x0[i]) / v[i]);
+        else if (v[i] < 0.0)
+            tmax = fmin(tmax, (c->seg[i].lo - x0[i]) / v[i]);
+    }
+    ray_ctx rc = {c, x0, v};
+    /* scan: geometric from 1e-9 tmax (a narrow basin next to the start), then uniform;
+     * slopes within rounding of zero (the flat start at a fold) decide nothing */
+    double tstar = tmax, tprev = 0.0, tol = 1e-10 * c->force_scale;
+    int seen_neg = 0, n_geo = 0;
+    while (ldexp(1e-9, n_geo) < 1.0 / RAY_SAMPLES)
+        n_geo++;
+    for (int k = 0; k < n_geo + RAY_SAMPLES; k++) {
+        double tk = k < n_geo ? tmax * ldexp(1e-9, k) : tmax * (k - n_geo + 1) / RAY_SAMPLES;
+        if (k == n_geo + RAY_SAMPLES - 1)
+            tk = tmax * (1.0 - 1e-12);
+        double sl = ray_slope(tk, &rc);
+        if (sl < -tol) {
+            seen_neg = 1;
+        } else if (sl > tol) {
+            if (!seen_neg) {
+                tstar = 0.0; /* uphill at once: no descent along this ray */
+                break;
+            }
+            tstar = root_bracketed(ray_slope, &rc, tprev, tk);
+            break;
+        }
+        tprev = tk;
+    }
+    double x[KC_CHAIN_MAX], sum = 0.0;
+    for (int i = 0; i < n; i++) {
+        x[i] = fmin(fmax(x0[i] + tstar * v[i], c->seg[i].lo), c->seg[i].hi);
+        sum += x[i];
+    }
+    /* restore sum = lt exactly on the free segment with the most room */
+    int best = -1;
+    for (int i = 0; i < n; i++)
+        if (x[i] > c->seg[i].lo && x[i] < c->seg[i].hi && (best < 0 || fabs(v[i]) > fabs(v[best])))
+            best = i;
+    if (best >= 0)
+        x[best] += t->lt - sum;
+    st = descend(c, x);
+    if (st)
+        return st;
+    double lt = t->lt;
+    trk_from_lengths(t, x, lt);
+    if (t->leader >= 0 && trk_polish(t, lt) != KC_OK)
+        trk_from_lengths(t, x, lt); /* keep the descent result */
+    kc_sample s;
+    trk_sample(t, &s);
+    return s.stable ? KC_OK : KC_EUNSTABLE;
+}
+
+/* ---------------------------------------------------------------- exact tracking */
+
+enum { EV_TARGET, EV_LEADER_END, EV_OTHER_END, EV_RELEASE, EV_FOLD };
+
+/* Stable? at most one negative stiffness and a positive definite constrained Hessian. */
+static int trk_stable(const trk *t)
+{
+    kc_sample s;
+    trk_sample(t, &s);
+    return s.stable;
+}
+
+static int record_jump(kc_path *p, int kind, const kc_sample *before, const kc_sample *after)
+{
+    if (p->n_jumps >= KC_MAX_JUMPS)
+        return KC_ENOCONV;
+    kc_jump *j = &p->jumps[p->n_jumps++];
+    j->direction = p->direction;
+    j->kind = kind;
+    j->lt = before->lt;
+    j->before = *before;
+    j->before.jump_start = 1;
+    j->after = *after;
+    return KC_OK;
+}
+
+/* Release every stopped segment whose reaction threshold equals F (ties). */
+static void release_at(trk *t, double F, int *released)
+{
+    const kc_chain *c = t->c;
+    for (int j = 0; j < c->n; j++) {
+        released[j] = 0;
+        if (!t->stop[j])
+            continue;
+        const kc_segment *s = &c->seg[j];
+        double thr = seg_F(s, stop_len(s, t->stop[j]));
+        if (fabs(thr - F) <= tol_force(c)) {
+            released[j] = t->stop[j];
+            t->br[j] = t->stop[j] < 0 ? 0 : seg_n_intervals(s) - 1;
+            t->stop[j] = 0;
+        }
+    }
+    t->F = F;
+    trk_pick_leader(t);
+}
+
+/* Handle a configuration change at the current point: if the new configuration is not a
+ * stable minimum, jump and land. */
+static int settle(trk *t, kc_path *p, int kind, const kc_sample *before, const int *released)
+{
+    if (trk_stable(t))
+        return KC_OK;
+    int st = land(t, released);
+    if (st)
+        return st;
+    kc_sample after;
+    trk_sample(t, &after);
+    st = record_jump(p, kind, before, &after);
+    if (!st)
+        st = path_push(p, t->c, &p->jumps[p->n_jumps - 1].before);
+    if (!st)
+        st = path_push(p, t->c, &after);
+    return st;
+}
+
+/* Fully stopped chain: release the stop(s) that give way first in direction d. */
+static int advance_from_stops(trk *t, kc_path *p, int d)
+{
+    const kc_chain *c = t->c;
+    double best = d > 0 ? INFINITY : -INFINITY;
+    for (int j = 0; j < c->n; j++) {
+        if (t->stop[j] != -d)
+            continue;
+        double thr = seg_F(&c->seg[j], stop_len(&c->seg[j], t->stop[j]));
+        best = d > 0 ? fmin(best, thr) : fmax(best, thr);
+    }
+    if (!isfinite(best))
+        return KC_ERANGE;
+    kc_sample before;
+    trk_sample(t, &before);
+    int released[KC_CHAIN_MAX];
+    release_at(t, best, released);
+    return settle(t, p, KC_JUMP_RELEASE, &before, released);
+}
+
+/* Advance the exact tracker in direction d to total length target (mm). */
+static int advance_to(trk *t, kc_path *p, int d, double target)
+{
+    const kc_chain *c = t->c;
+    for (int guard = 0; guard < MAX_EVENTS; guard++) {
+        if (d * (target - t->lt) <= 0.0)
+            return KC_OK;
+        if (t->leader < 0) {
+            int st = advance_from_stops(t, p, d);
+            if (st)
+                return st;
+            continue;
+        }
+        int L = t->leader, kL = t->br[L];
+        const kc_segment *sL = &c->seg[L];
+        double s0 = t->l[L], F0 = t->F;
+        /* the leader length moves with d in a stable configuration */
+        double s_ev = d > 0 ? seg_break(sL, kL + 1) : seg_break(sL, kL);
+        int ev = EV_LEADER_END, who = L;
+        double F_ev = seg_F(sL, s_ev);
+        int dirF = (F_ev > F0) ? 1 : -1;
+        for (int i = 0; i < c->n; i++) {
+            if (i == L)
+                continue;
+            const kc_segment *s = &c->seg[i];
+            double Fi;
+            if (!t->stop[i]) {
+                double f1 = seg_F(s, seg_break(s, t->br[i])), f2 = seg_F(s, seg_break(s, t->br[i] + 1));
+                Fi = dirF > 0 ? fmax(f1, f2) : fmin(f1, f2);
+            } else {
+                Fi = seg_F(s, stop_len(s, t->stop[i]));
+                /* lower stop gives way when F rises above Fi, upper when F falls below */
+                if ((t->stop[i] < 0) != (dirF > 0))
+                    continue;
+            }
+            /* events lie between F0 and F_ev; none at an infinite force (the lock) */
+            if (!isfinite(Fi) || dirF * (Fi - F0) < 0.0 || !(dirF * (F_ev - Fi) > 0.0))
+                continue;
+            F_ev = Fi;
+            ev = t->stop[i] ? EV_RELEASE : EV_OTHER_END;
+            who = i;
+        }
+        if (ev != EV_LEADER_END)
+            s_ev = seg_inverse(sL, kL, F_ev);
+        /* fold between s0 and s_ev: only with a negative-stiffness leader */
+        lt_ctx x = {t, target};
+        int n_free = 0;
+        for (int i = 0; i < c->n; i++)
+            n_free += !t->stop[i];
+        if (seg_sign(sL, kL) < 0 && n_free > 1) {
+            double sp = s0;
+            for (int k = 1; k <= FOLD_SAMPLES; k++) {
+                double sk = s0 + (s_ev - s0) * k / FOLD_SAMPLES;
+                if (k == FOLD_SAMPLES)
+                    sk = s_ev - (s_ev - s0) * 1e-9;
+                if (fold_fn(sk, &x) <= 0.0) {
+                    s_ev = root_bracketed(fold_fn, &x, sp, sk);
+                    ev = EV_FOLD;
+                    break;
+                }
+                sp = sk;
+            }
+        }
+        /* the target before the event? */
+        double lt_ev = trk_set(t, s_ev);
+        if (d * (lt_ev - target) >= 0.0) {
+            double s = root_bracketed(lt_fn, &x, s0, s_ev);
+            trk_set(t, s);
+            t->lt = target;
+            return KC_OK;
+        }
+        kc_sample before;
+        trk_sample(t, &before);
+        int released[KC_CHAIN_MAX] = {0};
+        if (ev == EV_FOLD) {
+            int st = land(t, released);
+            if (st)
+                return st;
+            kc_sample after;
+            trk_sample(t, &after);
+            st = record_jump(p, KC_JUMP_FOLD, &before, &after);
+            if (!st)
+                st = path_push(p, c, &p->jumps[p->n_jumps - 1].before);
+            if (!st)
+                st = path_push(p, c, &after);
+            if (st)
+                return st;
+            continue;
+        }
+        if (ev == EV_RELEASE) {
+            release_at(t, F_ev, released);
+            int st = settle(t, p, KC_JUMP_RELEASE, &before, released);
+            if (st)
+                return st;
+            continue;
+        }
+        /* interval ends: stops engage or inflections are crossed, for every segment that
+         * reaches an end at this force (ties are common: E'(L0) = 0 for all lambda < 1) */
+        int entered_negative = 0;
+        for (int i = 0; i < c->n; i++) {
+            if (t->stop[i])
+                continue;
+            const kc_segment *s = &c->seg[i];
+            int up = i == L ? d > 0 : (dirF > 0) == (seg_sign(s, t->br[i]) > 0);
+            double end_l = seg_break(s, t->br[i] + (up ? 1 : 0));
+            int reached = i == L ? ev == EV_LEADER_END
+                                 : (ev == EV_OTHER_END && who == i) ||
+                                       fabs(seg_F(s, end_l) - F_ev) <= tol_force(c) * 1e-3;
+            if (!reached)
+                continue;
+            int into = t->br[i] + (up ? 1 : -1);
+            if (into >= 0 && into < seg_n_intervals(s) && seg_sign(s, into) < 0) {
+                /* only one segment may enter negative stiffness; the others turn back */
+                if (entered_negative || (i != L && ev == EV_LEADER_END && seg_sign(sL, kL + (d > 0 ? 1 : -1)) < 0))
+                    continue;
+                entered_negative = 1;
+            }
+            if (up && t->br[i] == seg_n_intervals(s) - 1)
+                t->stop[i] = 1;
+            else if (!up && t->br[i] == 0)
+                t->stop[i] = -1;
+            else
+                t->br[i] += up ? 1 : -1;
+            t->l[i] = end_l;
+        }
+        trk_pick_leader(t);
+        int st = settle(t, p, KC_JUMP_FOLD, &before, released);
+        if (st)
+            return st;
+    }
+    return KC_ENOCONV;
+}
+
+/* Start state: every segment at its rest state (0) (stretch) or (1) (compress). */
+static void trk_start(trk *t, const kc_chain *c, int d)
+{
+    memset(t, 0, sizeof *t);
+    t->c = c;
+    double x[KC_CHAIN_MAX], lt = 0.0;
+    for (int i = 0; i < c->n; i++) {
+        const kc_segment *s = &c->seg[i];
+        x[i] = d > 0 ? fmax(s->p.L0, s->lo) : fmin(s->l1, s->hi);
+        lt += x[i];
+    }
+    trk_from_lengths(t, x, lt);
+}
+
+static int trace_exact(const kc_chain *c, int d, const kc_path_opts *o, kc_path *p)
+{
+    trk t;
+    trk_start(&t, c, d);
+    kc_sample s;
+    trk_sample(&t, &s);
+    int st = path_push(p, c, &s);
+    double lt_end = p->lt_end;
+    /* sampling targets: the step grid and the extra points, in path order */
+    int n_grid = o->step > 0.0 ? (int)floor(fabs(lt_end - p->lt_start) / o->step) : 0;
+    int gi = 1, ei = 0;
+    double *extra = NULL;
+    if (o->n_extra > 0) {
+        extra = malloc((size_t)o->n_extra * sizeof *extra);
+        if (!extra)
+            return KC_ENOMEM;
+        memcpy(extra, o->extra, (size_t)o->n_extra * sizeof *extra);
+        for (int a = 1; a < o->n_extra; a++) /* insertion sort in path order */
+            for (int b = a; b > 0 && d * (extra[b] - extra[b - 1]) < 0.0; b--) {
+                double tmp = extra[b];
+                extra[b] = extra[b - 1];
+                extra[b - 1] = tmp;
+            }
+    }
+    while (!st) {
+        double next = lt_end;
+        int is_grid = 0;
+        if (gi <= n_grid) {
+            next = p->lt_start + d * gi * o->step;
+            is_grid = 1;
+        }
+        while (ei < o->n_extra && d * (extra[ei] - t.lt) <= 0.0)
+            ei++;
+        if (ei < o->n_extra && d * (extra[ei] - next) < 0.0 && d * (extra[ei] - lt_end) <= 0.0) {
+            next = extra[ei++];
+            is_grid = 0;
+        }
+        if (d * (next - lt_end) > 0.0)
+            next = lt_end;
+        st = advance_to(&t, p, d, next);
+        if (st)
+            break;
+        trk_sample(&t, &s);
+        st = path_push(p, c, &s);
+        if (is_grid)
+            gi++;
+        if (d * (next - lt_end) >= 0.0)
+            break;
+    }
+    free(extra);
+    return st;
+}
+
+/* ---------------------------------------------------------------- plain stepping */
+
+/* Add dl (mm) to the lengths x, shared equally by the segments that can move that way. */
+static void spread(const kc_chain *c, double *x, double dl)
+{
+    for (int pass = 0; pass < c->n && dl != 0.0; pass++) {
+        int movable = 0;
+        for (int i = 0; i < c->n; i++)
+            movable += dl > 0.0 ? x[i] < c->seg[i].hi : x[i] > c->seg[i].lo;
+        if (!movable)
+            return;
+        double share = dl / movable;
+        dl = 0.0;
+        for (int i = 0; i < c->n; i++) {
+            if (share > 0.0 ? x[i] >= c->seg[i].hi : x[i] <= c->seg[i].lo)
+                continue;
+            double y = fmin(fmax(x[i] + share, c->seg[i].lo), c->seg[i].hi);
+            dl += x[i] + share - y;
+            x[i] = y;
+        }
+    }
+}
+
+static int trace_stepping(const kc_chain *c, int d, const kc_path_opts *o, kc_path *p)
+{
+    trk t;
+    trk_start(&t, c, d);
+    int n = c->n;
+    double x[KC_CHAIN_MAX] = {0};
+    for (int i = 0; i < n; i++)
+        x[i] = t.l[i];
+    kc_sample prev;
+    memset(&prev, 0, sizeof prev);
+    prev.lt = t.lt;
+    for (int i = 0; i < n; i++)
+        prev.l[i] = x[i];
+    trk_from_lengths(&t, x, prev.lt);
+    trk_sample(&t, &prev);
+    int st = path_push(p, c, &prev);
+    double jump_tol = INFINITY;
+    for (int i = 0; i < n; i++)
+        jump_tol = fmin(jump_tol, 0.05 * (c->seg[i].l1 - c->seg[i].p.L0));
+    int m = (int)ceil(fabs(p->lt_end - p->lt_start) / o->step - 1e-9);
+    for (int j = 1; j <= m && !st; j++) {
+        double lt = j == m ? p->lt_end : p->lt_start + d * j * o->step;
+        /* warm start: spread the increment over the segments that can still move */
+        spread(c, x, lt - prev.lt);
+        st = descend(c, x);
+        if (st)
+            break;
+        kc_sample cur;
+        trk_from_lengths(&t, x, lt);
+        trk_sample(&t, &cur);
+        double move = 0.0;
+        for (int i = 0; i < n; i++)
+            move = fmax(move, fabs(cur.l[i] - prev.l[i]));
+        if (move > jump_tol) {
+            st = record_jump(p, KC_JUMP_STEP, &prev, &cur);
+            p->jumps[p->n_jumps - 1].lt = cur.lt;
+        }
+        if (!st)
+            st = path_push(p, c, &cur);
+        prev = cur;
+    }
+    return st;
+}
+
+int kc_path_trace(const kc_chain *c, int direction, const kc_path_opts *o, kc_path *p)
+{
+    memset(p, 0, sizeof *p);
+    p->direction = direction;
+    p->lt_start = direction > 0 ? c->lt_contracted : c->lt_extended;
+    p->lt_end = direction > 0 ? c->lt_extended : c->lt_contracted;
+    if (!o->exact && !(o->step > 0.0))
+        return KC_EDOM;
+    int st = o->exact ? trace_exact(c, direction, o, p) : trace_stepping(c, direction, o, p);
+    if (!st && (p->max_negative > 1 || p->max_force_residual > tol_force(c)))
+        st = KC_EINVARIANT;
+    return st;
+}
+
+void kc_path_free(kc_path *p)
+{
+    free(p->samples);
+    p->samples = NULL;
+    p->n_samples = p->cap = 0;
+}

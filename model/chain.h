@@ -1,0 +1,91 @@
+/* Equilibrium paths of n Kresling segments in series driven by their total length
+ * (paper appendix). Lengths in mm, forces in N (K dE/dl), stiffness in N/mm.
+ *
+ * The chain minimises E_t = sum_i K_i E_i(l_i) subject to sum_i l_i = l_t and the hard
+ * stops lo_i <= l_i <= hi_i. A state is a local minimum: the free segments carry one
+ * common force F, a segment on its lower stop has K E'(lo) >= F, on its upper stop
+ * K E'(hi) <= F, and the Hessian restricted to {sum dl = 0} over the free segments is
+ * positive definite (at most one free segment may then have negative stiffness).
+ *
+ * Two tracking methods share this interface:
+ *  - exact (the default): continuation between events, each located to full precision:
+ *    a stop engages or releases, a segment crosses an inflection of its energy, or the
+ *    tracked minimum ends at a fold (det of the constrained Hessian = 0). A jump's l_t
+ *    does not depend on the sampling step.
+ *  - stepping (the appendix's plain algorithm, kept as the reference): at each l_t step,
+ *    a local descent minimisation warm-started from the previous minimum; a jump is
+ *    reported at the first step whose minimum lies in another basin. */
+#ifndef KC_CHAIN_H
+#define KC_CHAIN_H
+
+#include "model/kresling.h"
+
+#define KC_CHAIN_MAX 8
+#define KC_MAX_JUMPS 16
+
+typedef struct {
+    int n;
+    kc_segment seg[KC_CHAIN_MAX];
+    double lt_contracted; /* sum of state (0) lengths: start of the stretch path, mm */
+    double lt_extended;   /* sum of state (1) lengths: start of the compress path, mm */
+    double force_scale;   /* N, largest |K E'| at an inflection: scale for tolerances */
+} kc_chain;
+
+/* Build a chain of n bistable segments (already initialised). KC_EDOM if n is outside
+ * 1..KC_CHAIN_MAX, KC_ENOTBISTABLE if a segment is monostable. */
+int kc_chain_init(kc_chain *c, const kc_segment *segs, int n);
+
+enum { KC_STRETCH = 1, KC_COMPRESS = -1 };
+enum { KC_JUMP_FOLD = 1, KC_JUMP_RELEASE = 2, KC_JUMP_STEP = 3 };
+
+typedef struct {
+    double lt;                  /* total length, mm */
+    double l[KC_CHAIN_MAX];     /* segment lengths, mm */
+    double E;                   /* total energy sum K_i E_i, N mm */
+    double F;                   /* chain force, N (common force of the free segments) */
+    int stop[KC_CHAIN_MAX];     /* -1 on the lower stop, +1 on the upper stop, 0 free */
+    int n_negative;             /* free segments with negative stiffness */
+    int stable;                 /* passed the KKT and constrained-Hessian check */
+    int jump_start;             /* 1: the end of a branch where a jump starts (a fold is
+                                 * marginally stable by definition) */
+} kc_sample;
+
+typedef struct {
+    int direction;              /* KC_STRETCH or KC_COMPRESS */
+    int kind;                   /* KC_JUMP_FOLD, KC_JUMP_RELEASE (exact), KC_JUMP_STEP */
+    double lt;                  /* mm */
+    kc_sample before, after;
+} kc_jump;
+
+typedef struct {
+    int direction;
+    double lt_start, lt_end;    /* mm */
+    int n_samples, cap;
+    kc_sample *samples;         /* in path order; jumps appear as before/after pairs */
+    int n_jumps;
+    kc_jump jumps[KC_MAX_JUMPS];
+    double max_force_residual;  /* N, worst |F_i - F| over free segments of all samples */
+    int max_negative;           /* most negative-stiffness free segments in any sample */
+} kc_path;
+
+typedef struct {
+    int exact;                  /* 1: event-located jumps; 0: plain stepping */
+    double step;                /* mm, sampling step; 0 with exact = events only */
+    int n_extra;                /* extra total lengths to sample exactly, mm */
+    const double *extra;
+} kc_path_opts;
+
+/* Trace the stretch (from all contracted) or compress (from all extended) path.
+ * Returns KC_OK, KC_ENOMEM, KC_ENOCONV, KC_EUNSTABLE (a landing failed its check) or
+ * KC_EINVARIANT. kc_path_free releases the samples (safe on a zeroed path). */
+int kc_path_trace(const kc_chain *c, int direction, const kc_path_opts *o, kc_path *p);
+void kc_path_free(kc_path *p);
+
+/* Check a state: KKT conditions (force residual returned in *resid, N) and the
+ * constrained Hessian (Cholesky); fills s->F, s->E, s->n_negative, s->stable. */
+int kc_state_check(const kc_chain *c, kc_sample *s, double *resid);
+
+/* Total energy E_t (N mm) of the lengths l; no feasibility check. */
+double kc_chain_energy(const kc_chain *c, const double *l);
+
+#endif

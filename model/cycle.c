@@ -1,0 +1,124 @@
+#include "model/cycle.h"
+
+#include <math.h>
+#include <string.h>
+
+const char *const kc_point_names[KC_N_POINTS] = {"a", "b", "c", "d", "d*", "e", "f", "g"};
+
+const char *kc_cycle_class_name(int cls)
+{
+    static const char *const names[] = {
+#define KC_CYCLE_NAME(name, text, doc) text,
+        KC_CYCLE_CLASS_TABLE(KC_CYCLE_NAME)
+#undef KC_CYCLE_NAME
+    };
+    return cls >= 0 && cls < KC_CYCLE_N_CLASSES ? names[cls] : "unknown";
+}
+
+const char *kc_cycle_class_doc(int cls)
+{
+    static const char *const docs[] = {
+#define KC_CYCLE_DOC(name, text, doc) doc,
+        KC_CYCLE_CLASS_TABLE(KC_CYCLE_DOC)
+#undef KC_CYCLE_DOC
+    };
+    return cls >= 0 && cls < KC_CYCLE_N_CLASSES ? docs[cls] : "unknown";
+}
+
+static int same_segment(const kc_segment *a, const kc_segment *b)
+{
+    return a->p.N == b->p.N && a->p.P == b->p.P && a->p.lambda == b->p.lambda &&
+           a->p.L0 == b->p.L0 && a->lo == b->lo && a->hi == b->hi && a->p.K == b->p.K;
+}
+
+static void set_point(kc_cycle_point *p, const kc_sample *s)
+{
+    p->present = 1;
+    p->lt = s->lt;
+    p->l[0] = s->l[0];
+    p->l[1] = s->l[1];
+}
+
+/* The sample of path at total length lt whose lengths are (l0, l1), if there is one. */
+static const kc_sample *find_state(const kc_path *p, double lt, double l0, double l1)
+{
+    for (int k = 0; k < p->n_samples; k++) {
+        const kc_sample *s = &p->samples[k];
+        double tol = 1e-7 * (1.0 + fabs(lt));
+        if (fabs(s->lt - lt) <= tol && fabs(s->l[0] - l0) <= tol && fabs(s->l[1] - l1) <= tol)
+            return s;
+    }
+    return NULL;
+}
+
+static int between(double x, double a, double b)
+{
+    return x >= fmin(a, b) && x <= fmax(a, b);
+}
+
+int kc_cycle_trace(const kc_chain *c, double step, kc_path *stretch, kc_path *compress,
+                   kc_cycle *cy)
+{
+    memset(cy, 0, sizeof *cy);
+    memset(stretch, 0, sizeof *stretch);
+    memset(compress, 0, sizeof *compress);
+    if (c->n != 2)
+        return KC_EDOM;
+    int I = c->seg[0].p.lambda >= c->seg[1].p.lambda ? 0 : 1, II = 1 - I;
+    cy->seg_I = I;
+    cy->seg_II = II;
+    const kc_segment *sI = &c->seg[I], *sII = &c->seg[II];
+    /* the zero-force states b (I contracted, II extended) and d* (the reverse) */
+    double rest0[2], rest1[2];
+    for (int i = 0; i < 2; i++) {
+        rest0[i] = fmax(c->seg[i].p.L0, c->seg[i].lo);
+        rest1[i] = fmin(c->seg[i].l1, c->seg[i].hi);
+    }
+    double lb[2], ld[2];
+    lb[I] = rest0[I];
+    lb[II] = rest1[II];
+    ld[I] = rest1[I];
+    ld[II] = rest0[II];
+    double lt_b = lb[0] + lb[1], lt_d = ld[0] + ld[1];
+    kc_path_opts os = {1, step, 1, &lt_b}, oc = {1, step, 1, &lt_d};
+    int st = kc_path_trace(c, KC_STRETCH, &os, stretch);
+    if (!st)
+        st = kc_path_trace(c, KC_COMPRESS, &oc, compress);
+
+    if (same_segment(sI, sII))
+        cy->cls = KC_CYCLE_DEGENERATE;
+    else if (st == KC_OK && (stretch->n_jumps == 0 || compress->n_jumps == 0))
+        cy->cls = KC_CYCLE_NO_JUMP;
+    else if (st == KC_OK && (stretch->n_jumps > 1 || compress->n_jumps > 1))
+        cy->cls = KC_CYCLE_MULTIPLE_JUMPS;
+    else
+        cy->cls = KC_CYCLE_IRREGULAR;
+    if (st)
+        return st;
+
+    set_point(&cy->pt[KC_PT_A], &stretch->samples[0]);
+    set_point(&cy->pt[KC_PT_E], &compress->samples[0]);
+    if (stretch->n_jumps != 1 || compress->n_jumps != 1 || cy->cls == KC_CYCLE_DEGENERATE)
+        return KC_OK;
+    const kc_jump *js = &stretch->jumps[0], *jc = &compress->jumps[0];
+    set_point(&cy->pt[KC_PT_C], &js->before);
+    set_point(&cy->pt[KC_PT_D], &js->after);
+    set_point(&cy->pt[KC_PT_F], &jc->before);
+    set_point(&cy->pt[KC_PT_G], &jc->after);
+    const kc_sample *b = find_state(stretch, lt_b, lb[0], lb[1]);
+    const kc_sample *ds = find_state(compress, lt_d, ld[0], ld[1]);
+    if (b && between(lt_b, jc->lt, js->lt))
+        set_point(&cy->pt[KC_PT_B], b);
+    if (ds && between(lt_d, jc->lt, js->lt))
+        set_point(&cy->pt[KC_PT_DSTAR], ds);
+    int order = js->after.l[I] > js->before.l[I] && js->after.l[II] < js->before.l[II] &&
+                jc->after.l[I] < jc->before.l[I] && jc->after.l[II] > jc->before.l[II] &&
+                jc->lt < js->lt;
+    cy->cls = order ? KC_CYCLE_VALID : KC_CYCLE_IRREGULAR;
+    cy->lt_max = js->lt;
+    cy->lt_min = jc->lt;
+    cy->stroke = js->lt - jc->lt;
+    cy->cutoff[0] = js->before.l[I];
+    cy->cutoff[1] = js->after.l[II];
+    return KC_OK;
+}

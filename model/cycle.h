@@ -1,0 +1,63 @@
+/* The actuation cycle of a two-segment driving module (paper section 3, figure 3b).
+ *
+ * Segment I is the one with the larger lambda (either order in the scene). Labelled
+ * points, all exact equilibrium states:
+ *   a   stretch start: both segments at state (0)
+ *   g   landing state of the compress jump; the stretch path passes through it
+ *   b   on the stretch path, zero force: I at state (0), II at state (1)
+ *   c   stretch path, the state where the tracked minimum ends (start of the jump)
+ *   d   landing state of the stretch jump; the compress path passes through it
+ *   d*  on the compress path, zero force: I at state (1), II at state (0)
+ *   e   compress start: both segments at state (1)
+ *   f   compress path, the state where the jump starts
+ * Phases: I g->b->c (stretch, tail anchored), II c->d (jump), III d->d*->f (compress,
+ * head anchored), IV f->g (jump). Cut-off lengths: l_I at c and l_II at d. Stroke:
+ * l_t(c) - l_t(f). */
+#ifndef KC_CYCLE_H
+#define KC_CYCLE_H
+
+#include "model/chain.h"
+
+#define KC_CYCLE_CLASS_TABLE(X)                                                                    \
+    X(KC_CYCLE_VALID, "valid", "one jump per direction in the four-phase order")                  \
+    X(KC_CYCLE_NO_JUMP, "no_jump", "no jump in at least one direction (paper 4.2 case i)")        \
+    X(KC_CYCLE_MULTIPLE_JUMPS, "multiple_jumps", "several jumps in a direction (case ii)")        \
+    X(KC_CYCLE_DEGENERATE, "degenerate", "identical segments (case iii)")                         \
+    X(KC_CYCLE_IRREGULAR, "irregular", "one jump each, but not the order I extends / II contracts")
+
+typedef enum {
+#define KC_CYCLE_ENUM(name, text, doc) name,
+    KC_CYCLE_CLASS_TABLE(KC_CYCLE_ENUM)
+#undef KC_CYCLE_ENUM
+    KC_CYCLE_N_CLASSES
+} kc_cycle_class;
+
+const char *kc_cycle_class_name(int cls);
+const char *kc_cycle_class_doc(int cls);
+
+enum { KC_PT_A, KC_PT_B, KC_PT_C, KC_PT_D, KC_PT_DSTAR, KC_PT_E, KC_PT_F, KC_PT_G, KC_N_POINTS };
+extern const char *const kc_point_names[KC_N_POINTS]; /* "a", "b", "c", "d", "d*", ... */
+
+typedef struct {
+    int present;   /* 0 when the paths do not pass through this point */
+    double lt;     /* mm */
+    double l[2];   /* chain order (as in the scene), mm */
+} kc_cycle_point;
+
+typedef struct {
+    int cls;                 /* kc_cycle_class */
+    int seg_I, seg_II;       /* chain indices of segment I (larger lambda) and II */
+    kc_cycle_point pt[KC_N_POINTS];
+    double lt_min, lt_max;   /* l_t at the compress and the stretch jump, mm (valid only) */
+    double stroke;           /* lt_max - lt_min, mm */
+    double cutoff[2];        /* cut-off lengths of I (at c) and II (at d), mm */
+} kc_cycle;
+
+/* Trace both paths of a two-segment chain (exact jumps, sampling step in mm, 0 = events
+ * only) and extract the cycle. The paths are returned for output; free them with
+ * kc_path_free. Returns KC_EDOM if c->n != 2, else the tracing status (the class is set
+ * even when tracing fails, e.g. for degenerate chains). */
+int kc_cycle_trace(const kc_chain *c, double step, kc_path *stretch, kc_path *compress,
+                   kc_cycle *cy);
+
+#endif

@@ -1,0 +1,25 @@
+/* The project's status codes: one table generates the enum and the text. */
+#ifndef KC_STATUS_H
+#define KC_STATUS_H
+
+#define KC_STATUS_TABLE(X)                                                                         \
+    X(KC_OK, 0, "ok")                                                                              \
+    X(KC_EDOM, 1, "parameter outside its allowed range")                                          \
+    X(KC_ENOTBISTABLE, 2, "segment is not bistable (lambda <= 0.5)")                              \
+    X(KC_ERANGE, 3, "total length outside the feasible range of the chain")                       \
+    X(KC_ENOCONV, 4, "numerical solver did not converge")                                         \
+    X(KC_EUNSTABLE, 5, "state is not a stable energy minimum")                                    \
+    X(KC_ENOMEM, 6, "out of memory")                                                              \
+    X(KC_EINVARIANT, 7, "equilibrium invariant violated")                                         \
+    X(KC_EIO, 8, "input/output error")                                                            \
+    X(KC_ESCENE, 9, "invalid scene")
+
+typedef enum {
+#define KC_STATUS_ENUM(name, code, text) name = code,
+    KC_STATUS_TABLE(KC_STATUS_ENUM)
+#undef KC_STATUS_ENUM
+} kc_status;
+
+const char *kc_strerror(int status);
+
+#endif

@@ -1,0 +1,46 @@
+/* Scene files: libconfig syntax, one schema table (sim/schema.c) for every key.
+ * Units as in the paper: mm, s, g, N. */
+#ifndef KC_SCENE_H
+#define KC_SCENE_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+#include "model/kresling.h"
+
+#define KC_MAX_SEGMENTS 16
+
+typedef struct {
+    char file[512];                /* scene file path as given */
+    int n_segments;                /* 1 .. KC_MAX_SEGMENTS */
+    kc_segment_params segments[KC_MAX_SEGMENTS];
+    char analysis[16];             /* "path" (default) or "segment" (monostable allowed) */
+    double path_step;              /* mm, sampling step of the reported paths */
+    int landscape_n_lt;            /* grid points along l_t of the energy landscape */
+    int landscape_n_l;             /* grid points along l_I of the energy landscape */
+} kc_scene;
+
+/* Overrides ("--set KEY=VALUE" on the command line, sets[] here):
+ *   KEY    a dotted scalar key of the schema; a numeric component indexes a list, 0-based,
+ *          and must be below the list's current length: segments.0.lambda, path.step,
+ *          analysis, landscape.n_lt. A key (or group) absent from the file is created; list
+ *          entries are never created.
+ *   VALUE  parsed by the key's schema type: int via strtol of the whole string (8, not 8.5);
+ *          float via strtod of the whole string, finite (0.7, 30, 1e-3; not nan or inf);
+ *          bool true/false; string raw or "quoted" (analysis=segment, analysis="segment").
+ * Examples: segments.1.lambda=0.7  path.step=0.01  segments.0.l_min=14.5  analysis=segment.
+ * Later overrides win; validation errors in overridden values are located at the --set.
+ *
+ * Load FILE, apply the overrides sets[0..n_sets) ("KEY=VALUE"), validate every key against
+ * the schema and every segment against the model (kc_segment_init). On failure returns
+ * KC_ESCENE and writes one line "FILE:LINE: KEY: problem (allowed: RANGE)" (or
+ * "--set KEY=VALUE: KEY: ..." when the value came from the command line) into err. */
+int kc_scene_load(kc_scene *sc, const char *file, const char *const *sets, int n_sets,
+                  char *err, size_t errlen);
+
+/* Schema documentation generated from the one table: plain text for --help, and the
+ * Markdown table that README.md embeds. */
+void kc_schema_print_text(FILE *f);
+void kc_schema_print_markdown(FILE *f);
+
+#endif

@@ -1,0 +1,459 @@
+/* The one schema table of scene keys, and what is generated from it (see sim/schema.h).
+ * Units: lengths in mm, stiffness K in N mm. */
+#include "sim/schema.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "model/kresling.h"
+#include "sim/scene.h"
+
+/* ---- derived ranges (from the model, given the other keys of the segment) ---- */
+
+static void lmin_range(const void *seg, double range[2])
+{
+    double lmax[2];
+    kc_segment_stop_ranges(seg, range, lmax); /* [l_geo_min, L0], mm */
+}
+
+static void lmax_range(const void *seg, double range[2])
+{
+    double lmin[2];
+    kc_segment_stop_ranges(seg, lmin, range); /* [l1 or L0, l_geo_max], mm */
+}
+
+/* ---- the table ---- */
+
+static const char *const analysis_choices[] = {"path", "segment", NULL};
+
+#define SCENE(member) offsetof(kc_scene, member)
+#define SEG(member) offsetof(kc_segment_params, member)
+#define MEMBER_SIZE(type, member) sizeof(((type *)0)->member)
+/* interval: lo/hi bounds, lopen/hiopen 1 = open */
+#define INTERVAL(lo, lopen, hi, hiopen)                                                            \
+    .range_kind = KC_RANGE_INTERVAL, .min = (lo), .min_open = (lopen), .max = (hi),                \
+    .max_open = (hiopen)
+#define REQUIRED .def_kind = KC_DEF_REQUIRED, .def = "required"
+#define DEFAULT(text) .def_kind = KC_DEF_VALUE, .def = (text)
+#define DERIVED_DEFAULT(text) .def_kind = KC_DEF_DERIVED, .def = (text)
+#define DERIVED_RANGE(fn, text) .range_kind = KC_RANGE_DERIVED, .derive = (fn), .derived = (text)
+
+/* clang-format off */
+static const kc_schema_entry schema[] = {
+    {.key = "segments", .type = KC_TYPE_LIST, .unit = "-", REQUIRED,
+     INTERVAL(1, 0, KC_MAX_SEGMENTS, 0), .offset = SCENE(n_segments),
+     .list_offset = SCENE(segments), .size = sizeof(kc_segment_params),
+     .doc = "the segments of the chain, ( {segment I}, {segment II}, ... )"},
+    {.key = "segments.*.N", .type = KC_TYPE_INT, .unit = "-", REQUIRED, INTERVAL(3, 0, 64, 0),
+     .offset = SEG(N), .doc = "number of sides of the end polygons"},
+    {.key = "segments.*.P", .type = KC_TYPE_FLOAT, .unit = "mm", REQUIRED,
+     INTERVAL(0, 1, 1e4, 0), .offset = SEG(P), .doc = "side length of the end polygons"},
+    {.key = "segments.*.lambda", .type = KC_TYPE_FLOAT, .unit = "-", REQUIRED,
+     INTERVAL(0, 1, 1, 0), .offset = SEG(lambda),
+     .doc = "angle ratio of the generalized Kresling; bistable iff lambda > 0.5"},
+    {.key = "segments.*.L0", .type = KC_TYPE_FLOAT, .unit = "mm", REQUIRED,
+     INTERVAL(0, 1, 1e4, 0), .offset = SEG(L0),
+     .doc = "length at the contracted stable state (0)"},
+    {.key = "segments.*.l_min", .type = KC_TYPE_FLOAT, .unit = "mm", DERIVED_DEFAULT("L0"),
+     DERIVED_RANGE(lmin_range, "[l_geo_min, L0] (geometry)"), .offset = SEG(l_min),
+     .doc = "lower hard stop (fully contracted length)"},
+    {.key = "segments.*.l_max", .type = KC_TYPE_FLOAT, .unit = "mm",
+     DERIVED_DEFAULT("geometric maximum"),
+     DERIVED_RANGE(lmax_range, "[l1, l_geo_max] bistable, [L0, l_geo_max] monostable"),
+     .offset = SEG(l_max), .doc = "upper hard stop (fully extended length)"},
+    {.key = "segments.*.K", .type = KC_TYPE_FLOAT, .unit = "N mm", DEFAULT("1000"),
+     INTERVAL(0, 1, 1e12, 0), .offset = SEG(K),
+     .doc = "sheet stiffness: strain energy U = K E, force F = K dE/dl"},
+    {.key = "analysis", .type = KC_TYPE_STRING, .unit = "-", DEFAULT("path"),
+     .range_kind = KC_RANGE_CHOICES, .choices = analysis_choices, .offset = SCENE(analysis),
+     .size = MEMBER_SIZE(kc_scene, analysis),
+     .doc = "\"path\": chain equilibrium paths (bistable segments only); \"segment\": "
+            "single-segment quantities, monostable segments (lambda <= 0.5) allowed"},
+    {.key = "path.step", .type = KC_TYPE_FLOAT, .unit = "mm", DEFAULT("0.05"),
+     INTERVAL(1e-6, 0, 10, 0), .offset = SCENE(path_step),
+     .doc = "sampling step of the total length l_t along the reported paths"},
+    {.key = "landscape.n_lt", .type = KC_TYPE_INT, .unit = "-", DEFAULT("201"),
+     INTERVAL(2, 0, 4001, 0), .offset = SCENE(landscape_n_lt),
+     .doc = "grid points along the total length l_t of the energy landscape"},
+    {.key = "landscape.n_l", .type = KC_TYPE_INT, .unit = "-", DEFAULT("201"),
+     INTERVAL(2, 0, 4001, 0), .offset = SCENE(landscape_n_l),
+     .doc = "grid points along the length l_I of segment I in the energy landscape"},
+};
+/* clang-format on */
+
+/* store_defaults fills every element up to a list's maximum length */
+_Static_assert(sizeof(((kc_scene *)0)->segments) / sizeof(kc_segment_params) == KC_MAX_SEGMENTS,
+               "the segments list of the schema must fit kc_scene.segments");
+
+const kc_schema_entry *kc_schema_table(size_t *n)
+{
+    *n = sizeof schema / sizeof schema[0];
+    return schema;
+}
+
+const kc_schema_entry *kc_schema_find(const char *pattern)
+{
+    for (size_t i = 0; i < sizeof schema / sizeof schema[0]; i++)
+        if (strcmp(schema[i].key, pattern) == 0)
+            return &schema[i];
+    return NULL;
+}
+
+const kc_schema_entry *kc_schema_list_of(const kc_schema_entry *e)
+{
+    const char *star = strstr(e->key, ".*.");
+    if (!star)
+        return NULL;
+    for (size_t i = 0; i < sizeof schema / sizeof schema[0]; i++) {
+        size_t len = strlen(schema[i].key);
+        if (schema[i].type == KC_TYPE_LIST && len == (size_t)(star - e->key) &&
+            strncmp(schema[i].key, e->key, len) == 0)
+            return &schema[i];
+    }
+    return NULL;
+}
+
+/* ---- key patterns ---- */
+
+static int is_index(const char *s, size_t len)
+{
+    if (len == 0)
+        return 0;
+    for (size_t i = 0; i < len; i++)
+        if (!isdigit((unsigned char)s[i]))
+            return 0;
+    return 1;
+}
+
+int kc_schema_pattern(const char *key, char *pat, size_t n)
+{
+    size_t out = 0;
+    for (const char *p = key;;) {
+        size_t len = strcspn(p, ".");
+        int idx = is_index(p, len);
+        size_t clen = idx ? 1 : len;
+        if (out + clen + 1 > n) /* room for the component and '.' or NUL */
+            return -1;
+        memcpy(pat + out, idx ? "*" : p, clen);
+        out += clen;
+        if (!p[len])
+            break;
+        pat[out++] = '.';
+        p += len + 1;
+    }
+    pat[out] = '\0';
+    return 0;
+}
+
+/* 1 when key is PREFIX.something (or prefix is "" and key is anything). */
+static int below(const char *key, const char *prefix, size_t plen)
+{
+    return plen == 0 || (strncmp(key, prefix, plen) == 0 && key[plen] == '.');
+}
+
+int kc_schema_is_group(const char *pattern)
+{
+    size_t plen = strlen(pattern);
+    const kc_schema_entry *e = kc_schema_find(pattern);
+    if (e && e->type == KC_TYPE_LIST)
+        return 0;
+    for (size_t i = 0; i < sizeof schema / sizeof schema[0]; i++)
+        if (below(schema[i].key, pattern, plen))
+            return 1;
+    return 0;
+}
+
+/* Append s to buf[0..n) (truncating). */
+static void append(char *buf, size_t n, const char *s)
+{
+    size_t len = strlen(buf);
+    if (len + 1 < n)
+        snprintf(buf + len, n - len, "%s", s);
+}
+
+void kc_schema_children(const char *pattern, char *buf, size_t n)
+{
+    size_t plen = strlen(pattern), skip = plen ? plen + 1 : 0;
+    const kc_schema_entry *e = kc_schema_find(pattern);
+    buf[0] = '\0';
+    if (e && e->type == KC_TYPE_LIST) {
+        append(buf, n, "a 0-based index");
+        return;
+    }
+    for (size_t i = 0; i < sizeof schema / sizeof schema[0]; i++) {
+        const char *comp;
+        size_t clen;
+        int seen = 0;
+        if (!below(schema[i].key, pattern, plen))
+            continue;
+        comp = schema[i].key + skip;
+        clen = strcspn(comp, ".");
+        for (size_t j = 0; j < i && !seen; j++)
+            seen = below(schema[j].key, pattern, plen) &&
+                   strncmp(schema[j].key + skip, comp, clen) == 0 &&
+                   strcspn(schema[j].key + skip, ".") == clen;
+        if (seen)
+            continue;
+        if (buf[0])
+            append(buf, n, ", ");
+        size_t len = strlen(buf);
+        if (len + clen + 1 <= n) {
+            memcpy(buf + len, comp, clen);
+            buf[len + clen] = '\0';
+        }
+    }
+}
+
+/* ---- ranges ---- */
+
+void kc_schema_range_text(const kc_schema_entry *e, char *buf, size_t n)
+{
+    buf[0] = '\0';
+    switch (e->range_kind) {
+    case KC_RANGE_INTERVAL:
+        if (e->type == KC_TYPE_LIST)
+            snprintf(buf, n, "%g to %g groups", e->min, e->max);
+        else
+            snprintf(buf, n, "%c%g, %g%c", e->min_open ? '(' : '[', e->min, e->max,
+                     e->max_open ? ')' : ']');
+        break;
+    case KC_RANGE_CHOICES:
+        for (const char *const *c = e->choices; *c; c++) {
+            if (c != e->choices)
+                append(buf, n, " | ");
+            append(buf, n, "\"");
+            append(buf, n, *c);
+            append(buf, n, "\"");
+        }
+        break;
+    case KC_RANGE_DERIVED:
+        snprintf(buf, n, "%s", e->derived);
+        break;
+    case KC_RANGE_NONE:
+        snprintf(buf, n, "%s", e->type == KC_TYPE_BOOL ? "true | false" : "any");
+        break;
+    }
+}
+
+int kc_schema_in_range(const kc_schema_entry *e, double v)
+{
+    if (!isfinite(v))
+        return 0;
+    if (e->range_kind != KC_RANGE_INTERVAL)
+        return 1;
+    if (e->min_open ? !(v > e->min) : !(v >= e->min))
+        return 0;
+    return e->max_open ? v < e->max : v <= e->max;
+}
+
+int kc_schema_is_choice(const kc_schema_entry *e, const char *s)
+{
+    if (e->range_kind != KC_RANGE_CHOICES)
+        return 1;
+    for (const char *const *c = e->choices; *c; c++)
+        if (strcmp(*c, s) == 0)
+            return 1;
+    return 0;
+}
+
+/* ---- values ---- */
+
+static int parse_int(const char *text, double *num, char *problem, size_t pn)
+{
+    char *end;
+    long v;
+    errno = 0;
+    v = strtol(text, &end, 10);
+    if (!*text || isspace((unsigned char)*text) || *end) {
+        snprintf(problem, pn, "%s is not an integer", text);
+        return -1;
+    }
+    if (errno == ERANGE || v < INT_MIN || v > INT_MAX) {
+        snprintf(problem, pn, "%s is out of range", text);
+        return -1;
+    }
+    *num = (double)v;
+    return 0;
+}
+
+static int parse_float(const char *text, double *num, char *problem, size_t pn)
+{
+    char *end;
+    double v = strtod(text, &end);
+    if (!*text || isspace((unsigned char)*text) || *end) {
+        snprintf(problem, pn, "%s is not a number", text);
+        return -1;
+    }
+    if (!isfinite(v)) {
+        snprintf(problem, pn, "%s is not a finite number", text);
+        return -1;
+    }
+    *num = v;
+    return 0;
+}
+
+static int parse_bool(const char *text, double *num, char *problem, size_t pn)
+{
+    if (strcmp(text, "true") == 0 || strcmp(text, "false") == 0) {
+        *num = text[0] == 't';
+        return 0;
+    }
+    snprintf(problem, pn, "%s is not a boolean (true or false)", text);
+    return -1;
+}
+
+static int parse_string(const char *text, char *str, size_t strn, char *problem, size_t pn)
+{
+    size_t len = strlen(text);
+    if (len >= 2 && text[0] == '"' && text[len - 1] == '"') {
+        text++;
+        len -= 2;
+    }
+    if (len >= strn) {
+        snprintf(problem, pn, "string of %zu characters is too long (at most %zu)", len,
+                 strn ? strn - 1 : 0);
+        return -1;
+    }
+    memcpy(str, text, len);
+    str[len] = '\0';
+    return 0;
+}
+
+int kc_schema_parse(const kc_schema_entry *e, const char *text, double *num, char *str, size_t strn,
+                    char *problem, size_t pn)
+{
+    switch (e->type) {
+    case KC_TYPE_INT:
+        return parse_int(text, num, problem, pn);
+    case KC_TYPE_FLOAT:
+        return parse_float(text, num, problem, pn);
+    case KC_TYPE_BOOL:
+        return parse_bool(text, num, problem, pn);
+    case KC_TYPE_STRING:
+        return parse_string(text, str, strn, problem, pn);
+    case KC_TYPE_LIST:
+        break;
+    }
+    snprintf(problem, pn, "a list has no value");
+    return -1;
+}
+
+void kc_schema_store(const kc_schema_entry *e, void *base, double num, const char *str)
+{
+    char *field = (char *)base + e->offset;
+    int i = (int)num;
+    switch (e->type) {
+    case KC_TYPE_FLOAT:
+        memcpy(field, &num, sizeof num);
+        break;
+    case KC_TYPE_BOOL:
+        i = num != 0;
+        /* fall through */
+    case KC_TYPE_INT:
+    case KC_TYPE_LIST:
+        memcpy(field, &i, sizeof i);
+        break;
+    case KC_TYPE_STRING:
+        snprintf(field, e->size, "%s", str);
+        break;
+    }
+}
+
+double kc_schema_get_num(const kc_schema_entry *e, const void *base)
+{
+    const char *field = (const char *)base + e->offset;
+    double d;
+    int i;
+    if (e->type == KC_TYPE_FLOAT) {
+        memcpy(&d, field, sizeof d);
+        return d;
+    }
+    if (e->type == KC_TYPE_STRING)
+        return NAN;
+    memcpy(&i, field, sizeof i);
+    return i;
+}
+
+int kc_schema_store_default(const kc_schema_entry *e, void *base)
+{
+    char str[256], problem[128];
+    double num = 0;
+    if (e->def_kind == KC_DEF_REQUIRED || e->type == KC_TYPE_LIST)
+        return 0;
+    if (e->def_kind == KC_DEF_DERIVED) {
+        kc_schema_store(e, base, NAN, "");
+        return 0;
+    }
+    if (kc_schema_parse(e, e->def, &num, str, sizeof str, problem, sizeof problem) != 0)
+        return -1;
+    kc_schema_store(e, base, num, str);
+    return 0;
+}
+
+const char *kc_schema_type_name(kc_type t)
+{
+    switch (t) {
+    case KC_TYPE_INT:
+        return "int";
+    case KC_TYPE_FLOAT:
+        return "float";
+    case KC_TYPE_BOOL:
+        return "bool";
+    case KC_TYPE_STRING:
+        return "string";
+    case KC_TYPE_LIST:
+        return "list";
+    }
+    return "?";
+}
+
+/* ---- documentation ---- */
+
+void kc_schema_print_text(FILE *f)
+{
+    char range[160];
+    fprintf(f, "Scene keys (libconfig syntax; override any scalar with --set KEY=VALUE):\n");
+    fprintf(f, "  %-18s %-6s %-5s %-18s %s\n", "KEY", "TYPE", "UNIT", "DEFAULT", "ALLOWED");
+    for (size_t i = 0; i < sizeof schema / sizeof schema[0]; i++) {
+        const kc_schema_entry *e = &schema[i];
+        kc_schema_range_text(e, range, sizeof range);
+        fprintf(f, "  %-18s %-6s %-5s %-18s %s\n", e->key, kc_schema_type_name(e->type), e->unit,
+                e->def, range);
+        fprintf(f, "      %s\n", e->doc);
+    }
+}
+
+/* One Markdown table cell: '|' escaped. */
+static void md_cell(FILE *f, const char *s, int code)
+{
+    fputs(code ? " `" : " ", f);
+    for (; *s; s++) {
+        if (*s == '|')
+            fputc('\\', f);
+        fputc(*s, f);
+    }
+    fputs(code ? "` |" : " |", f);
+}
+
+void kc_schema_print_markdown(FILE *f)
+{
+    char range[160];
+    fprintf(f, "| key | type | unit | default | allowed | meaning |\n");
+    fprintf(f, "|---|---|---|---|---|---|\n");
+    for (size_t i = 0; i < sizeof schema / sizeof schema[0]; i++) {
+        const kc_schema_entry *e = &schema[i];
+        kc_schema_range_text(e, range, sizeof range);
+        fputc('|', f);
+        md_cell(f, e->key, 1);
+        md_cell(f, kc_schema_type_name(e->type), 0);
+        md_cell(f, e->unit, 0);
+        md_cell(f, e->def, 0);
+        md_cell(f, range, 0);
+        md_cell(f, e->doc, 0);
+        fputc('\n', f);
+    }
+}

@@ -1,0 +1,23 @@
+# Every unit test is built twice: plain, and (KC_SANITIZE_TESTS) under ASan+UBSan.
+set(KC_TESTS test_kresling test_chain test_cycle test_scene)
+
+foreach(t ${KC_TESTS})
+  add_executable(${t} ${t}.c)
+  target_compile_options(${t} PRIVATE ${KC_WARNINGS})
+  target_link_libraries(${t} PRIVATE kc_sim)
+  add_test(NAME ${t} COMMAND ${t} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  if(KC_SANITIZE_TESTS)
+    add_executable(${t}_san ${t}.c)
+    target_compile_options(${t}_san PRIVATE ${KC_WARNINGS} ${KC_SAN_FLAGS})
+    target_link_libraries(${t}_san PRIVATE kc_sim_san)
+    add_test(NAME ${t}_san COMMAND ${t}_san WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  endif()
+endforeach()
+
+# The command-line tool, end to end: exit codes, error texts, JSON schema, atomic outputs.
+add_test(NAME cli COMMAND ${CMAKE_COMMAND} -E env CRAWL=$<TARGET_FILE:crawl>
+         bash ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+if(KC_SANITIZE_TESTS)
+  add_test(NAME cli_san COMMAND ${CMAKE_COMMAND} -E env CRAWL=$<TARGET_FILE:crawl_san>
+           bash ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+endif()
