@@ -240,7 +240,7 @@ int kc_segment_init(kc_segment *s, const kc_segment_params *p, int require_bista
     s->lo = isnan(p->l_min) ? p->L0 : p->l_min;
     s->hi = isnan(p->l_max) ? s->l_geo_max : p->l_max;
     /* the lower end of the monotonic range is excluded unless state (0) sits on it */
-    if (!(s->lo <= p->L0) || !(s->lo > lmin_lo || (s->th0_is_pi && s->lo == lmin_lo)))
+    if (!(s->lo <= p->L0) || !(s->lo >= lmin_lo))
         return fail(bad, "l_min", KC_EDOM);
     if (!(s->hi >= lmax_lo && s->hi <= s->l_geo_max))
         return fail(bad, "l_max", KC_EDOM);

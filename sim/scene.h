@@ -8,7 +8,7 @@
 
 #include "model/kresling.h"
 
-#define KC_MAX_SEGMENTS 16
+#define KC_MAX_SEGMENTS 8 /* = KC_CHAIN_MAX, the solver's limit */
 
 typedef struct {
     char file[512];                /* scene file path as given */

@@ -1,0 +1,193 @@
+/* crawl: the command-line front end. A thin layer: scene -> model -> report. */
+#define _POSIX_C_SOURCE 200809L
+#include <jansson.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "model/cycle.h"
+#include "sim/report.h"
+#include "sim/scene.h"
+
+/* Exit statuses: the one place they are defined (README and --help quote this table). */
+#define KC_EXIT_TABLE(X)                                                                           \
+    X(EXIT_OK, 0, "success")                                                                       \
+    X(EXIT_SOLVER, 1, "the solver or an output file failed (message on stderr)")                  \
+    X(EXIT_USAGE, 2, "bad command line or invalid scene (message names file, line and key)")
+
+enum {
+#define KC_EXIT_ENUM(name, code, text) name = code,
+    KC_EXIT_TABLE(KC_EXIT_ENUM)
+#undef KC_EXIT_ENUM
+};
+
+static void usage(FILE *f)
+{
+    fputs("usage:\n"
+          "  crawl path SCENE [--set KEY=VALUE]... [--json] [--csv FILE] [--landscape FILE]\n"
+          "      Equilibrium paths of the scene's segments in series: exact jump locations,\n"
+          "      and for two segments the actuation cycle. Prints a summary, or one JSON\n"
+          "      document with --json. --csv writes the sampled paths (or, with\n"
+          "      analysis = \"segment\", the energy/force curves of each segment);\n"
+          "      --landscape writes E_t(l_t, l_I) for two segments.\n"
+          "  crawl schema [--markdown]\n"
+          "      Every scene key with type, unit, default and allowed range.\n"
+          "  crawl --help\n\n"
+          "--set KEY=VALUE overrides one scene key; KEY is a dotted path, list entries are\n"
+          "0-based (segments.0.lambda=0.7, path.step=0.01, analysis=segment).\n"
+          "Units: lengths mm, angles rad, forces N, energies N mm, stiffness N/mm.\n\n"
+          "exit status:\n",
+          f);
+#define KC_EXIT_HELP(name, code, text) fprintf(f, "  %d  %s\n", code, text);
+    KC_EXIT_TABLE(KC_EXIT_HELP)
+#undef KC_EXIT_HELP
+}
+
+static double now_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+typedef struct {
+    const char *scene, *csv, *landscape;
+    const char *sets[256];
+    int n_sets, json;
+} path_args;
+
+static int parse_path_args(int argc, char **argv, path_args *a)
+{
+    memset(a, 0, sizeof *a);
+    for (int i = 0; i < argc; i++) {
+        const char *s = argv[i];
+        int more = i + 1 < argc;
+        if (!strcmp(s, "--json")) {
+            a->json = 1;
+        } else if (!strcmp(s, "--set") && more) {
+            if (a->n_sets == (int)(sizeof a->sets / sizeof a->sets[0])) {
+                fprintf(stderr, "crawl: too many --set options (at most 256)\n");
+                return -1;
+            }
+            a->sets[a->n_sets++] = argv[++i];
+        } else if (!strcmp(s, "--csv") && more) {
+            a->csv = argv[++i];
+        } else if (!strcmp(s, "--landscape") && more) {
+            a->landscape = argv[++i];
+        } else if (s[0] == '-' || a->scene) {
+            fprintf(stderr, "crawl path: unexpected argument '%s'%s\n", s,
+                    s[0] == '-' && !more ? " (missing value?)" : "");
+            return -1;
+        } else {
+            a->scene = s;
+        }
+    }
+    if (!a->scene) {
+        fprintf(stderr, "crawl path: missing SCENE\n");
+        return -1;
+    }
+    return 0;
+}
+
+static int cmd_path(int argc, char **argv)
+{
+    path_args a;
+    if (parse_path_args(argc, argv, &a)) {
+        usage(stderr);
+        return EXIT_USAGE;
+    }
+    static kc_scene sc;
+    char err[1024];
+    if (kc_scene_load(&sc, a.scene, a.sets, a.n_sets, err, sizeof err) != KC_OK) {
+        fprintf(stderr, "crawl: %s\n", err);
+        return EXIT_USAGE;
+    }
+    int n = sc.n_segments, want_path = !strcmp(sc.analysis, "path");
+    kc_segment seg[KC_MAX_SEGMENTS];
+    for (int i = 0; i < n; i++) {
+        const char *bad;
+        if (kc_segment_init(&seg[i], &sc.segments[i], want_path, &bad) != KC_OK) {
+            fprintf(stderr, "crawl: %s: segments.%d.%s: invalid\n", sc.file, i, bad);
+            return EXIT_USAGE;
+        }
+    }
+    if (a.landscape && (!want_path || n != 2)) {
+        fprintf(stderr, "crawl: --landscape needs analysis = \"path\" and exactly 2 segments\n");
+        return EXIT_USAGE;
+    }
+    static kc_chain chain;
+    kc_path paths[2];
+    kc_cycle cycle;
+    memset(paths, 0, sizeof paths);
+    kc_report r = {&sc, seg, {NULL, NULL}, NULL, 0.0};
+    int st = KC_OK, rc = EXIT_OK;
+    if (want_path) {
+        double t0 = now_s();
+        st = kc_chain_init(&chain, seg, n);
+        if (!st && n == 2) {
+            st = kc_cycle_trace(&chain, sc.path_step, &paths[0], &paths[1], &cycle);
+            r.cycle = &cycle;
+        } else if (!st) {
+            kc_path_opts o = {1, sc.path_step, 0, NULL};
+            st = kc_path_trace(&chain, KC_STRETCH, &o, &paths[0]);
+            if (!st)
+                st = kc_path_trace(&chain, KC_COMPRESS, &o, &paths[1]);
+        }
+        r.solve_s = now_s() - t0;
+        r.path[0] = &paths[0];
+        r.path[1] = &paths[1];
+        if (st) {
+            fprintf(stderr, "crawl: %s: equilibrium path failed: %s\n", sc.file, kc_strerror(st));
+            rc = EXIT_SOLVER;
+        }
+    }
+    if (!rc && a.csv &&
+        (want_path ? kc_write_path_csv(&r, a.csv, err, sizeof err)
+                   : kc_write_segment_csv(&r, a.csv, err, sizeof err))) {
+        fprintf(stderr, "crawl: %s\n", err);
+        rc = EXIT_SOLVER;
+    }
+    if (!rc && a.landscape && kc_write_landscape_csv(&r, &chain, a.landscape, err, sizeof err)) {
+        fprintf(stderr, "crawl: %s\n", err);
+        rc = EXIT_SOLVER;
+    }
+    if (!rc) {
+        if (a.json) {
+            json_t *doc = kc_report_json(&r);
+            json_dumpf(doc, stdout, JSON_INDENT(2) | JSON_REAL_PRECISION(15));
+            fputc('\n', stdout);
+            json_decref(doc);
+        } else {
+            kc_report_text(&r, stdout);
+        }
+    }
+    kc_path_free(&paths[0]);
+    kc_path_free(&paths[1]);
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") ||
+        !strcmp(argv[1], "help")) {
+        usage(argc < 2 ? stderr : stdout);
+        if (argc >= 2) {
+            fputs("\nscene keys:\n", stdout);
+            kc_schema_print_text(stdout);
+        }
+        return argc < 2 ? EXIT_USAGE : EXIT_OK;
+    }
+    if (!strcmp(argv[1], "path"))
+        return cmd_path(argc - 2, argv + 2);
+    if (!strcmp(argv[1], "schema")) {
+        if (argc > 2 && !strcmp(argv[2], "--markdown"))
+            kc_schema_print_markdown(stdout);
+        else
+            kc_schema_print_text(stdout);
+        return EXIT_OK;
+    }
+    fprintf(stderr, "crawl: unknown command '%s'\n", argv[1]);
+    usage(stderr);
+    return EXIT_USAGE;
+}

@@ -1,0 +1,342 @@
+#define _POSIX_C_SOURCE 200809L
+#include "sim/report.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+/* ---------------------------------------------------------------- atomic files */
+
+int kc_out_open(kc_out *o, const char *file, char *err, size_t errlen)
+{
+    o->file = file;
+    o->f = NULL;
+    if (snprintf(o->tmp, sizeof o->tmp, "%s.tmp.XXXXXX", file) >= (int)sizeof o->tmp) {
+        snprintf(err, errlen, "%s: path too long", file);
+        return KC_EIO;
+    }
+    int fd = mkstemp(o->tmp);
+    if (fd < 0 || !(o->f = fdopen(fd, "w"))) {
+        snprintf(err, errlen, "%s: cannot write: %s", file, strerror(errno));
+        if (fd >= 0)
+            close(fd);
+        return KC_EIO;
+    }
+    return KC_OK;
+}
+
+int kc_out_commit(kc_out *o, char *err, size_t errlen)
+{
+    int bad = ferror(o->f);
+    if (fclose(o->f) != 0 || bad) {
+        snprintf(err, errlen, "%s: write failed: %s", o->file, strerror(errno));
+        remove(o->tmp);
+        return KC_EIO;
+    }
+    if (rename(o->tmp, o->file) != 0) {
+        snprintf(err, errlen, "%s: cannot rename into place: %s", o->file, strerror(errno));
+        remove(o->tmp);
+        return KC_EIO;
+    }
+    return KC_OK;
+}
+
+void kc_out_abort(kc_out *o)
+{
+    if (o->f)
+        fclose(o->f);
+    remove(o->tmp);
+}
+
+/* ---------------------------------------------------------------- JSON */
+
+/* A finite number, or null (JSON has no NaN). */
+static json_t *num(double x)
+{
+    return isfinite(x) ? json_real(x) : json_null();
+}
+
+static json_t *lengths(const double *l, int n)
+{
+    json_t *a = json_array();
+    for (int i = 0; i < n; i++)
+        json_array_append_new(a, num(l[i]));
+    return a;
+}
+
+static const char *role(const kc_report *r, int i)
+{
+    if (!r->cycle)
+        return NULL;
+    return i == r->cycle->seg_I ? "I" : "II";
+}
+
+static json_t *segment_json(const kc_report *r, int i)
+{
+    const kc_segment *s = &r->seg[i];
+    json_t *o = json_object();
+    json_object_set_new(o, "index", json_integer(i));
+    if (role(r, i))
+        json_object_set_new(o, "role", json_string(role(r, i)));
+    json_object_set_new(o, "N", json_integer(s->p.N));
+    json_object_set_new(o, "P", num(s->p.P));
+    json_object_set_new(o, "lambda", num(s->p.lambda));
+    json_object_set_new(o, "L0", num(s->p.L0));
+    json_object_set_new(o, "K", num(s->p.K));
+    json_object_set_new(o, "l_min", num(s->lo));
+    json_object_set_new(o, "l_max", num(s->hi));
+    json_object_set_new(o, "bistable", json_boolean(s->bistable));
+    json_object_set_new(o, "l1", num(s->l1));
+    json_object_set_new(o, "alpha0", num(s->alpha0));
+    json_object_set_new(o, "alpha1", s->bistable ? num(s->alpha1) : json_null());
+    json_object_set_new(o, "phi", num(s->phi));
+    json_object_set_new(o, "gamma", num(s->gamma));
+    json_object_set_new(o, "R", num(s->R));
+    json_object_set_new(o, "D_i", num(s->D_i));
+    json_object_set_new(o, "B_i", num(s->B_i));
+    json_object_set_new(o, "D_g", num(s->D_g));
+    json_object_set_new(o, "B_g", num(s->B_g));
+    json_object_set_new(o, "theta_g", num(s->theta_g));
+    json_object_set_new(o, "l_geo_min", num(s->l_geo_min));
+    json_object_set_new(o, "l_geo_max", num(s->l_geo_max));
+    json_object_set_new(o, "l_top", num(s->l_top));
+    json_object_set_new(o, "barrier", num(s->barrier));
+    json_object_set_new(o, "barrier_energy", num(s->p.K * s->barrier));
+    json_t *infl = json_array();
+    for (int k = 0; k < s->n_infl; k++)
+        json_array_append_new(infl, num(s->infl[k]));
+    json_object_set_new(o, "inflections", infl);
+    return o;
+}
+
+static const char *jump_kind(int kind)
+{
+    return kind == KC_JUMP_FOLD ? "fold" : (kind == KC_JUMP_RELEASE ? "stop_release" : "step");
+}
+
+static json_t *cycle_json(const kc_report *r)
+{
+    const kc_cycle *cy = r->cycle;
+    int n = r->scene->n_segments, valid = cy->cls == KC_CYCLE_VALID;
+    json_t *o = json_object();
+    json_object_set_new(o, "class", json_string(kc_cycle_class_name(cy->cls)));
+    json_object_set_new(o, "class_doc", json_string(kc_cycle_class_doc(cy->cls)));
+    json_object_set_new(o, "segment_I", json_integer(cy->seg_I));
+    json_object_set_new(o, "segment_II", json_integer(cy->seg_II));
+    json_object_set_new(o, "lt_min", valid ? num(cy->lt_min) : json_null());
+    json_object_set_new(o, "lt_max", valid ? num(cy->lt_max) : json_null());
+    json_object_set_new(o, "stroke", valid ? num(cy->stroke) : json_null());
+    json_object_set_new(o, "cutoff", valid ? lengths(cy->cutoff, 2) : json_null());
+    json_t *pts = json_object();
+    for (int k = 0; k < KC_N_POINTS; k++) {
+        const kc_cycle_point *p = &cy->pt[k];
+        json_t *v = json_null();
+        if (p->present) {
+            v = json_object();
+            json_object_set_new(v, "lt", num(p->lt));
+            json_object_set_new(v, "lengths", lengths(p->l, n));
+        }
+        json_object_set_new(pts, kc_point_names[k], v);
+    }
+    json_object_set_new(o, "points", pts);
+    static const struct {
+        const char *name, *from, *to, *kind;
+    } ph[] = {{"I", "g", "c", "stretch"},
+              {"II", "c", "d", "jump"},
+              {"III", "d", "f", "compress"},
+              {"IV", "f", "g", "jump"}};
+    json_t *phases = json_array();
+    for (size_t k = 0; valid && k < sizeof ph / sizeof ph[0]; k++)
+        json_array_append_new(phases, json_pack("{s:s, s:s, s:s, s:s}", "name", ph[k].name, "from",
+                                                ph[k].from, "to", ph[k].to, "kind", ph[k].kind));
+    json_object_set_new(o, "phases", phases);
+    return o;
+}
+
+json_t *kc_report_json(const kc_report *r)
+{
+    const kc_scene *sc = r->scene;
+    int n = sc->n_segments;
+    json_t *root = json_object();
+    json_object_set_new(root, "scene", json_string(sc->file));
+    json_object_set_new(root, "analysis", json_string(sc->analysis));
+    json_object_set_new(root, "units", json_pack("{s:s, s:s, s:s, s:s, s:s}", "length", "mm",
+                                                 "angle", "rad", "force", "N", "energy", "N mm",
+                                                 "stiffness", "N/mm"));
+    json_t *segs = json_array();
+    for (int i = 0; i < n; i++)
+        json_array_append_new(segs, segment_json(r, i));
+    json_object_set_new(root, "segments", segs);
+    if (r->path[0]) {
+        json_t *paths = json_object(), *jumps = json_array();
+        for (int d = 0; d < 2; d++) {
+            const kc_path *p = r->path[d];
+            const char *name = p->direction > 0 ? "stretch" : "compress";
+            json_object_set_new(
+                paths, name,
+                json_pack("{s:o, s:o, s:i, s:i, s:o, s:i}", "lt_start", num(p->lt_start), "lt_end",
+                          num(p->lt_end), "n_samples", p->n_samples, "n_jumps", p->n_jumps,
+                          "max_force_residual", num(p->max_force_residual),
+                          "max_negative_stiffness", p->max_negative));
+            for (int j = 0; j < p->n_jumps; j++) {
+                const kc_jump *J = &p->jumps[j];
+                json_array_append_new(
+                    jumps, json_pack("{s:s, s:s, s:o, s:o, s:o, s:o, s:o}", "direction", name,
+                                     "kind", jump_kind(J->kind), "lt", num(J->lt), "before",
+                                     lengths(J->before.l, n), "after", lengths(J->after.l, n),
+                                     "force_before", num(J->before.F), "force_after",
+                                     num(J->after.F)));
+            }
+        }
+        json_object_set_new(root, "paths", paths);
+        json_object_set_new(root, "jumps", jumps);
+    }
+    if (r->cycle)
+        json_object_set_new(root, "cycle", cycle_json(r));
+    json_object_set_new(root, "timing", json_pack("{s:o}", "solve_s", num(r->solve_s)));
+    return root;
+}
+
+/* ---------------------------------------------------------------- text summary */
+
+static void text_lengths(FILE *f, const double *l, int n)
+{
+    fputc('[', f);
+    for (int i = 0; i < n; i++)
+        fprintf(f, "%s%.6f", i ? ", " : "", l[i]);
+    fputc(']', f);
+}
+
+void kc_report_text(const kc_report *r, FILE *f)
+{
+    const kc_scene *sc = r->scene;
+    int n = sc->n_segments;
+    fprintf(f, "kresling-crawl path: %s, %d segment%s (lengths mm, forces N, energy N mm)\n\n",
+            sc->file, n, n == 1 ? "" : "s");
+    fprintf(f, "seg role  N   P      lambda  L0       l1       alpha0   alpha1   barrier\n");
+    for (int i = 0; i < n; i++) {
+        const kc_segment *s = &r->seg[i];
+        fprintf(f, "%-3d %-4s %2d  %-6.3g %-7.4g %-8.4f %-8.4f %-8.5f %-8.5f %.4e\n", i,
+                role(r, i) ? role(r, i) : "-", s->p.N, s->p.P, s->p.lambda, s->p.L0, s->l1,
+                s->alpha0, s->alpha1, s->barrier);
+    }
+    if (!r->path[0])
+        return;
+    for (int d = 0; d < 2; d++) {
+        const kc_path *p = r->path[d];
+        fprintf(f, "\n%s path, l_t %.6f -> %.6f mm: %d jump%s\n",
+                p->direction > 0 ? "stretch" : "compress", p->lt_start, p->lt_end, p->n_jumps,
+                p->n_jumps == 1 ? "" : "s");
+        for (int j = 0; j < p->n_jumps; j++) {
+            const kc_jump *J = &p->jumps[j];
+            fprintf(f, "  jump (%s) at l_t = %.9f mm: l = ", jump_kind(J->kind), J->lt);
+            text_lengths(f, J->before.l, n);
+            fputs(" -> ", f);
+            text_lengths(f, J->after.l, n);
+            fputc('\n', f);
+        }
+    }
+    const kc_cycle *cy = r->cycle;
+    if (!cy)
+        return;
+    fprintf(f, "\nactuation cycle: %s (%s); segment I = %d, II = %d\n",
+            kc_cycle_class_name(cy->cls), kc_cycle_class_doc(cy->cls), cy->seg_I, cy->seg_II);
+    if (cy->cls != KC_CYCLE_VALID)
+        return;
+    fprintf(f, "  stroke %.6f mm (l_t %.6f .. %.6f), cut-off lengths: I %.6f mm (at c), II %.6f "
+               "mm (at d)\n",
+            cy->stroke, cy->lt_min, cy->lt_max, cy->cutoff[0], cy->cutoff[1]);
+    fprintf(f, "  point  l_t         l_I         l_II\n");
+    for (int k = 0; k < KC_N_POINTS; k++) {
+        const kc_cycle_point *p = &cy->pt[k];
+        if (p->present)
+            fprintf(f, "  %-5s  %-10.6f  %-10.6f  %-10.6f\n", kc_point_names[k], p->lt,
+                    p->l[cy->seg_I], p->l[cy->seg_II]);
+        else
+            fprintf(f, "  %-5s  (not on the paths)\n", kc_point_names[k]);
+    }
+    fprintf(f, "  phases: I g->b->c (stretch), II c->d (jump), III d->d*->f (compress), IV "
+               "f->g (jump)\n");
+}
+
+/* ---------------------------------------------------------------- CSV */
+
+int kc_write_path_csv(const kc_report *r, const char *file, char *err, size_t errlen)
+{
+    kc_out o;
+    int st = kc_out_open(&o, file, err, errlen);
+    if (st)
+        return st;
+    int n = r->scene->n_segments;
+    fprintf(o.f, "direction,lt_mm");
+    for (int i = 0; i < n; i++)
+        fprintf(o.f, ",l%d_mm", i);
+    fprintf(o.f, ",energy_Nmm,force_N,stable,jump_start\n");
+    for (int d = 0; d < 2; d++) {
+        const kc_path *p = r->path[d];
+        for (int k = 0; k < p->n_samples; k++) {
+            const kc_sample *s = &p->samples[k];
+            fprintf(o.f, "%s,%.12g", p->direction > 0 ? "stretch" : "compress", s->lt);
+            for (int i = 0; i < n; i++)
+                fprintf(o.f, ",%.12g", s->l[i]);
+            fprintf(o.f, ",%.12g,%.12g,%d,%d\n", s->E, s->F, s->stable, s->jump_start);
+        }
+    }
+    return kc_out_commit(&o, err, errlen);
+}
+
+int kc_write_segment_csv(const kc_report *r, const char *file, char *err, size_t errlen)
+{
+    kc_out o;
+    int st = kc_out_open(&o, file, err, errlen);
+    if (st)
+        return st;
+    fprintf(o.f, "segment,l_mm,alpha_rad,energy,force_N,stiffness_N_per_mm\n");
+    for (int i = 0; i < r->scene->n_segments; i++) {
+        const kc_segment *s = &r->seg[i];
+        int m = (int)ceil((s->hi - s->lo) / r->scene->path_step);
+        for (int k = 0; k <= m; k++) {
+            double l = k == m ? s->hi : s->lo + k * r->scene->path_step, E, F, kk;
+            kc_energy(s, l, &E, NULL, NULL);
+            kc_force(s, l, &F, &kk);
+            if (!isfinite(F) || !isfinite(kk))
+                continue; /* the locked geometric maximum: no finite force */
+            fprintf(o.f, "%d,%.12g,%.12g,%.12g,%.12g,%.12g\n", i, l, kc_alpha_at_length(s, l), E,
+                    F, kk);
+        }
+    }
+    return kc_out_commit(&o, err, errlen);
+}
+
+int kc_write_landscape_csv(const kc_report *r, const kc_chain *c, const char *file, char *err,
+                           size_t errlen)
+{
+    if (!r->cycle) {
+        snprintf(err, errlen, "--landscape needs exactly 2 segments (the scene has %d)",
+                 r->scene->n_segments);
+        return KC_EDOM;
+    }
+    kc_out o;
+    int st = kc_out_open(&o, file, err, errlen);
+    if (st)
+        return st;
+    int I = r->cycle->seg_I, II = r->cycle->seg_II;
+    const kc_segment *sI = &c->seg[I], *sII = &c->seg[II];
+    int nt = r->scene->landscape_n_lt, nl = r->scene->landscape_n_l;
+    double lt0 = c->lt_contracted, lt1 = c->lt_extended;
+    fprintf(o.f, "lt_mm,lI_mm,lII_mm,energy_Nmm\n");
+    for (int a = 0; a < nt; a++) {
+        double lt = lt0 + (lt1 - lt0) * a / (nt - 1);
+        for (int b = 0; b < nl; b++) {
+            double l[2];
+            l[I] = sI->lo + (sI->hi - sI->lo) * b / (nl - 1);
+            l[II] = lt - l[I];
+            if (l[II] < sII->lo || l[II] > sII->hi)
+                continue; /* infeasible: outside the stops of segment II */
+            fprintf(o.f, "%.10g,%.10g,%.10g,%.12g\n", lt, l[I], l[II], kc_chain_energy(c, l));
+        }
+    }
+    return kc_out_commit(&o, err, errlen);
+}

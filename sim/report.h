@@ -1,0 +1,45 @@
+/* Outputs of `crawl path`: the JSON document, the path CSV, the landscape CSV and the
+ * readable summary. The output schema is documented once, in README.md ("Output schema");
+ * units: lengths mm, angles rad, forces N, energies N mm, stiffness N/mm. Files are written
+ * to a temporary name in the same directory and renamed into place, so a failed run never
+ * leaves a half-written file. */
+#ifndef KC_REPORT_H
+#define KC_REPORT_H
+
+#include <jansson.h>
+#include <stdio.h>
+
+#include "model/cycle.h"
+#include "sim/scene.h"
+
+typedef struct {
+    const kc_scene *scene;
+    const kc_segment *seg;    /* scene->n_segments initialised segments */
+    const kc_path *path[2];   /* stretch, compress; NULL for analysis = "segment" */
+    const kc_cycle *cycle;    /* two segments only, else NULL */
+    double solve_s;           /* wall time of the path solution, s */
+} kc_report;
+
+json_t *kc_report_json(const kc_report *r);
+void kc_report_text(const kc_report *r, FILE *f);
+
+/* Write the sampled paths (direction, l_t, lengths, energy, force, stability). */
+int kc_write_path_csv(const kc_report *r, const char *file, char *err, size_t errlen);
+/* Write the segment curves E(l), F(l), k(l) sampled every path.step (analysis = segment). */
+int kc_write_segment_csv(const kc_report *r, const char *file, char *err, size_t errlen);
+/* Write E_t(l_t, l_I) on the scene's landscape grid (two segments only). */
+int kc_write_landscape_csv(const kc_report *r, const kc_chain *c, const char *file, char *err,
+                           size_t errlen);
+
+/* Atomic output: open a temporary file beside `file`; commit renames it into place, abort
+ * removes it. */
+typedef struct {
+    FILE *f;
+    char tmp[1024];
+    const char *file;
+} kc_out;
+int kc_out_open(kc_out *o, const char *file, char *err, size_t errlen);
+int kc_out_commit(kc_out *o, char *err, size_t errlen);
+void kc_out_abort(kc_out *o);
+
+#endif
