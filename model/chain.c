@@ -810,8 +810,9 @@ static int advance_to(trk *t, kc_path *p, int d, double target)
                 if ((t->stop[i] < 0) != (dirF > 0))
                     continue;
             }
-            /* events lie between F0 and F_ev; none at an infinite force (the lock) */
-            if (!isfinite(Fi) || dirF * (Fi - F0) < 0.0 || !(dirF * (F_ev - Fi) > 0.0))
+            /* events lie between F0 and F_ev (one within rounding behind F0 is due now);
+             * none at an infinite force (the lock) */
+            if (!isfinite(Fi) || dirF * (Fi - F0) < -tol_force(c) || !(dirF * (F_ev - Fi) > 0.0))
                 continue;
             F_ev = Fi;
             ev = t->stop[i] ? EV_RELEASE : EV_OTHER_END;

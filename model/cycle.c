@@ -56,8 +56,29 @@ static int between(double x, double a, double b)
     return x >= fmin(a, b) && x <= fmax(a, b);
 }
 
-int kc_cycle_trace(const kc_chain *c, double step, kc_path *stretch, kc_path *compress,
-                   kc_cycle *cy)
+int kc_jump_discernible(const kc_jump *j, int n, double min_jump)
+{
+    double d = 0.0;
+    for (int i = 0; i < n; i++)
+        d = fmax(d, fabs(j->after.l[i] - j->before.l[i]));
+    return d >= min_jump;
+}
+
+/* The only discernible jump of p, NULL if there is none; *count gets their number. */
+static const kc_jump *main_jump(const kc_path *p, int n, double min_jump, int *count)
+{
+    const kc_jump *found = NULL;
+    *count = 0;
+    for (int j = 0; j < p->n_jumps; j++)
+        if (kc_jump_discernible(&p->jumps[j], n, min_jump)) {
+            found = &p->jumps[j];
+            (*count)++;
+        }
+    return found;
+}
+
+int kc_cycle_trace(const kc_chain *c, double step, double min_jump, kc_path *stretch,
+                   kc_path *compress, kc_cycle *cy)
 {
     memset(cy, 0, sizeof *cy);
     memset(stretch, 0, sizeof *stretch);
@@ -85,11 +106,14 @@ int kc_cycle_trace(const kc_chain *c, double step, kc_path *stretch, kc_path *co
     if (!st)
         st = kc_path_trace(c, KC_COMPRESS, &oc, compress);
 
+    int ns = 0, nc = 0;
+    const kc_jump *js = st ? NULL : main_jump(stretch, 2, min_jump, &ns);
+    const kc_jump *jc = st ? NULL : main_jump(compress, 2, min_jump, &nc);
     if (same_segment(sI, sII))
         cy->cls = KC_CYCLE_DEGENERATE;
-    else if (st == KC_OK && (stretch->n_jumps == 0 || compress->n_jumps == 0))
+    else if (st == KC_OK && (ns == 0 || nc == 0))
         cy->cls = KC_CYCLE_NO_JUMP;
-    else if (st == KC_OK && (stretch->n_jumps > 1 || compress->n_jumps > 1))
+    else if (st == KC_OK && (ns > 1 || nc > 1))
         cy->cls = KC_CYCLE_MULTIPLE_JUMPS;
     else
         cy->cls = KC_CYCLE_IRREGULAR;
@@ -98,9 +122,8 @@ int kc_cycle_trace(const kc_chain *c, double step, kc_path *stretch, kc_path *co
 
     set_point(&cy->pt[KC_PT_A], &stretch->samples[0]);
     set_point(&cy->pt[KC_PT_E], &compress->samples[0]);
-    if (stretch->n_jumps != 1 || compress->n_jumps != 1 || cy->cls == KC_CYCLE_DEGENERATE)
+    if (ns != 1 || nc != 1 || cy->cls == KC_CYCLE_DEGENERATE)
         return KC_OK;
-    const kc_jump *js = &stretch->jumps[0], *jc = &compress->jumps[0];
     set_point(&cy->pt[KC_PT_C], &js->before);
     set_point(&cy->pt[KC_PT_D], &js->after);
     set_point(&cy->pt[KC_PT_F], &jc->before);

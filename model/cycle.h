@@ -12,7 +12,11 @@
  *   f   compress path, the state where the jump starts
  * Phases: I g->b->c (stretch, tail anchored), II c->d (jump), III d->d*->f (compress,
  * head anchored), IV f->g (jump). Cut-off lengths: l_I at c and l_II at d. Stroke:
- * l_t(c) - l_t(f). */
+ * l_t(c) - l_t(f).
+ * Only discernible jumps count for the class and the points: a jump is discernible when
+ * some segment length changes by at least min_jump (mm). With lambda = 1 a segment snaps by
+ * a few hundredths of a mm when it leaves its contracted stop (E'' -> -inf at L0): a real
+ * jump of the model, too small to reorganise the gait. */
 #ifndef KC_CYCLE_H
 #define KC_CYCLE_H
 
@@ -57,7 +61,10 @@ typedef struct {
  * only) and extract the cycle. The paths are returned for output; free them with
  * kc_path_free. Returns KC_EDOM if c->n != 2, else the tracing status (the class is set
  * even when tracing fails, e.g. for degenerate chains). */
-int kc_cycle_trace(const kc_chain *c, double step, kc_path *stretch, kc_path *compress,
-                   kc_cycle *cy);
+int kc_cycle_trace(const kc_chain *c, double step, double min_jump, kc_path *stretch,
+                   kc_path *compress, kc_cycle *cy);
+
+/* 1 when some segment length changes by at least min_jump (mm) in the jump. */
+int kc_jump_discernible(const kc_jump *j, int n, double min_jump);
 
 #endif

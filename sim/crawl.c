@@ -126,7 +126,7 @@ static int cmd_path(int argc, char **argv)
         double t0 = now_s();
         st = kc_chain_init(&chain, seg, n);
         if (!st && n == 2) {
-            st = kc_cycle_trace(&chain, sc.path_step, &paths[0], &paths[1], &cycle);
+            st = kc_cycle_trace(&chain, sc.path_step, sc.path_min_jump, &paths[0], &paths[1], &cycle);
             r.cycle = &cycle;
         } else if (!st) {
             kc_path_opts o = {1, sc.path_step, 0, NULL};
@@ -167,7 +167,7 @@ static int cmd_path(int argc, char **argv)
     return rc;
 }
 
-int main(int argc, char **argv)
+static int run(int argc, char **argv)
 {
     if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") ||
         !strcmp(argv[1], "help")) {
@@ -181,7 +181,13 @@ int main(int argc, char **argv)
     if (!strcmp(argv[1], "path"))
         return cmd_path(argc - 2, argv + 2);
     if (!strcmp(argv[1], "schema")) {
-        if (argc > 2 && !strcmp(argv[2], "--markdown"))
+        int md = argc > 2 && !strcmp(argv[2], "--markdown");
+        if (argc > 2 + md) {
+            fprintf(stderr, "crawl schema: unexpected argument '%s'\n", argv[2 + md]);
+            usage(stderr);
+            return EXIT_USAGE;
+        }
+        if (md)
             kc_schema_print_markdown(stdout);
         else
             kc_schema_print_text(stdout);
@@ -190,4 +196,17 @@ int main(int argc, char **argv)
     fprintf(stderr, "crawl: unknown command '%s'\n", argv[1]);
     usage(stderr);
     return EXIT_USAGE;
+}
+
+int main(int argc, char **argv)
+{
+    int rc = run(argc, argv);
+    /* a summary or JSON document that did not reach stdout (disk full, closed pipe) is a
+     * failed output */
+    if (fflush(stdout) != 0 || ferror(stdout)) {
+        fprintf(stderr, "crawl: standard output: write failed\n");
+        if (rc == EXIT_OK)
+            rc = EXIT_SOLVER;
+    }
+    return rc;
 }

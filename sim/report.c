@@ -5,6 +5,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 /* ---------------------------------------------------------------- atomic files */
@@ -18,10 +19,14 @@ int kc_out_open(kc_out *o, const char *file, char *err, size_t errlen)
         return KC_EIO;
     }
     int fd = mkstemp(o->tmp);
-    if (fd < 0 || !(o->f = fdopen(fd, "w"))) {
+    mode_t mask = umask(0); /* mkstemp creates 0600: give the file fopen's mode instead */
+    umask(mask);
+    if (fd < 0 || fchmod(fd, 0666 & ~mask) != 0 || !(o->f = fdopen(fd, "w"))) {
         snprintf(err, errlen, "%s: cannot write: %s", file, strerror(errno));
-        if (fd >= 0)
+        if (fd >= 0) {
             close(fd);
+            remove(o->tmp);
+        }
         return KC_EIO;
     }
     return KC_OK;
@@ -183,11 +188,12 @@ json_t *kc_report_json(const kc_report *r)
             for (int j = 0; j < p->n_jumps; j++) {
                 const kc_jump *J = &p->jumps[j];
                 json_array_append_new(
-                    jumps, json_pack("{s:s, s:s, s:o, s:o, s:o, s:o, s:o}", "direction", name,
-                                     "kind", jump_kind(J->kind), "lt", num(J->lt), "before",
+                    jumps, json_pack("{s:s, s:s, s:o, s:o, s:o, s:o, s:o, s:b}", "direction",
+                                     name, "kind", jump_kind(J->kind), "lt", num(J->lt), "before",
                                      lengths(J->before.l, n), "after", lengths(J->after.l, n),
                                      "force_before", num(J->before.F), "force_after",
-                                     num(J->after.F)));
+                                     num(J->after.F), "discernible",
+                                     kc_jump_discernible(J, n, r->scene->path_min_jump)));
             }
         }
         json_object_set_new(root, "paths", paths);
@@ -209,6 +215,15 @@ static void text_lengths(FILE *f, const double *l, int n)
     fputc(']', f);
 }
 
+/* x printed with fmt into buf, or "-" when x is not finite or not meaningful (!ok). */
+static void text_num(char *buf, size_t n, const char *fmt, double x, int ok)
+{
+    if (ok && isfinite(x))
+        snprintf(buf, n, fmt, x);
+    else
+        snprintf(buf, n, "-");
+}
+
 void kc_report_text(const kc_report *r, FILE *f)
 {
     const kc_scene *sc = r->scene;
@@ -218,9 +233,13 @@ void kc_report_text(const kc_report *r, FILE *f)
     fprintf(f, "seg role  N   P      lambda  L0       l1       alpha0   alpha1   barrier\n");
     for (int i = 0; i < n; i++) {
         const kc_segment *s = &r->seg[i];
-        fprintf(f, "%-3d %-4s %2d  %-6.3g %-7.4g %-8.4f %-8.4f %-8.5f %-8.5f %.4e\n", i,
-                role(r, i) ? role(r, i) : "-", s->p.N, s->p.P, s->p.lambda, s->p.L0, s->l1,
-                s->alpha0, s->alpha1, s->barrier);
+        char l1[32], a1[32], bar[32]; /* "-" where the JSON has null (monostable) */
+        text_num(l1, sizeof l1, "%.4f", s->l1, 1);
+        text_num(a1, sizeof a1, "%.5f", s->alpha1, s->bistable);
+        text_num(bar, sizeof bar, "%.4e", s->barrier, 1);
+        fprintf(f, "%-3d %-4s %2d  %-6.3g %-7.4g %-8.4f %-8s %-8.5f %-8s %s\n", i,
+                role(r, i) ? role(r, i) : "-", s->p.N, s->p.P, s->p.lambda, s->p.L0, l1,
+                s->alpha0, a1, bar);
     }
     if (!r->path[0])
         return;
@@ -231,7 +250,9 @@ void kc_report_text(const kc_report *r, FILE *f)
                 p->n_jumps == 1 ? "" : "s");
         for (int j = 0; j < p->n_jumps; j++) {
             const kc_jump *J = &p->jumps[j];
-            fprintf(f, "  jump (%s) at l_t = %.9f mm: l = ", jump_kind(J->kind), J->lt);
+            fprintf(f, "  jump (%s%s) at l_t = %.9f mm: l = ", jump_kind(J->kind),
+                    kc_jump_discernible(J, n, sc->path_min_jump) ? "" : ", not discernible",
+                    J->lt);
             text_lengths(f, J->before.l, n);
             fputs(" -> ", f);
             text_lengths(f, J->after.l, n);

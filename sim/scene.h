@@ -16,6 +16,7 @@ typedef struct {
     kc_segment_params segments[KC_MAX_SEGMENTS];
     char analysis[16];             /* "path" (default) or "segment" (monostable allowed) */
     double path_step;              /* mm, sampling step of the reported paths */
+    double path_min_jump;          /* mm, smallest length change of a discernible jump */
     int landscape_n_lt;            /* grid points along l_t of the energy landscape */
     int landscape_n_l;             /* grid points along l_I of the energy landscape */
 } kc_scene;

@@ -76,6 +76,10 @@ static const kc_schema_entry schema[] = {
     {.key = "path.step", .type = KC_TYPE_FLOAT, .unit = "mm", DEFAULT("0.05"),
      INTERVAL(1e-6, 0, 10, 0), .offset = SCENE(path_step),
      .doc = "sampling step of the total length l_t along the reported paths"},
+    {.key = "path.min_jump", .type = KC_TYPE_FLOAT, .unit = "mm", DEFAULT("0.5"),
+     INTERVAL(0, 0, 1000, 0), .offset = SCENE(path_min_jump),
+     .doc = "a jump is discernible (counts for the cycle class) when some segment length "
+            "changes by at least this much"},
     {.key = "landscape.n_lt", .type = KC_TYPE_INT, .unit = "-", DEFAULT("201"),
      INTERVAL(2, 0, 4001, 0), .offset = SCENE(landscape_n_lt),
      .doc = "grid points along the total length l_t of the energy landscape"},
