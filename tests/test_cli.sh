@@ -1,1 +1,236 @@
-exit 0
+#!/usr/bin/env bash
+# End-to-end test of the `crawl` command-line tool: exit statuses, error texts, the JSON and
+# CSV outputs and their internal consistency, atomic output files. Lengths are in mm.
+# Usage (from the repository root): CRAWL=build/crawl bash tests/test_cli.sh   (needs jq)
+# shellcheck disable=SC2016  # jq and awk programs are single-quoted on purpose
+set -u
+CRAWL=${CRAWL:?set CRAWL to the crawl binary}
+command -v jq >/dev/null || { echo "test_cli.sh: jq is required" >&2; exit 2; }
+PROTO=scenes/prototype.cfg
+T=$(mktemp -d) || exit 2
+trap 'rm -rf "$T"' EXIT
+
+pass=0 fail=0
+check() { # check DESCRIPTION COMMAND... : the command must succeed
+    local what=$1; shift
+    if "$@"; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL: $what" >&2; fi
+}
+# run ARGS...: crawl's stdout in $T/out, stderr in $T/err, exit status in $rc. A sanitizer
+# report is a failure of its own.
+run() {
+    "$CRAWL" "$@" >"$T/out" 2>"$T/err"; rc=$?
+    if grep -qE 'Sanitizer|runtime error' "$T/err"; then
+        fail=$((fail + 1)); echo "FAIL: sanitizer report from: crawl $*" >&2; cat "$T/err" >&2
+    fi
+}
+is() { [ "$1" = "$2" ] || { echo "  got '$1', want '$2'" >&2; return 1; }; }
+has() { grep -qF -- "$2" "$1" || { echo "  $1 lacks '$2':" >&2; head -3 "$1" >&2; return 1; }; }
+# jqt FILE EXPR: EXPR is true for the JSON in FILE (abs and near(a; b; tol) are defined)
+jqt() {
+    jq -e "def abs: if . < 0 then -. else . end; def near(a; b; t): ((a - b) | abs) <= t; $2" \
+        "$1" >/dev/null || { echo "  false: $2" >&2; return 1; }
+}
+no_nan() { ! grep -Eiwq 'nan|-?inf(inity)?' "$1"; }
+segs() { # segs FILE LAMBDA:L0... : a scene of N = 8, P = 30 mm segments
+    local f=$1 sep='' s; shift
+    { printf 'segments = ('; for s in "$@"; do
+        printf '%s { N = 8; P = 30.0; lambda = %s; L0 = %s; }' "$sep" "${s%%:*}" "${s#*:}"; sep=,
+    done; printf ' );\n'; } >"$f"
+}
+
+# ---- 1. help, schema, commands
+run --help; check "--help exits 0" is "$rc" 0; cp "$T/out" "$T/help"
+run schema --markdown; check "schema --markdown exits 0" is "$rc" 0
+sed -n 's/^| `\([^`]*\)`.*/\1/p' "$T/out" >"$T/keys"
+check "schema --markdown lists keys" [ "$(wc -l <"$T/keys")" -ge 5 ]
+while read -r key; do # exact match of the first column of the key table
+    check "--help lists $key" awk -v k="$key" '$1 == k { f = 1 } END { exit !f }' "$T/help"
+done <"$T/keys"
+run; check "no arguments exits 2" is "$rc" 2
+check "no arguments prints usage" has "$T/err" "usage:"
+run frobnicate; check "unknown command exits 2" is "$rc" 2
+check "unknown command is named" has "$T/err" "frobnicate"
+run schema --markdwn; check "schema with a bad option exits 2" is "$rc" 2
+run path "$PROTO" --bogus; check "unknown option exits 2" is "$rc" 2
+check "unknown option is named" has "$T/err" "--bogus"
+run path; check "path without SCENE exits 2" is "$rc" 2
+
+# ---- 2. the prototype: JSON structure and consistency
+run path "$PROTO" --json; check "prototype --json exits 0" is "$rc" 0; J=$T/proto.json
+cp "$T/out" "$J"
+check "prototype JSON is valid" jq -e . "$J" >/dev/null
+check "no nan/inf in the JSON" no_nan "$J"
+check "2 segments with their fields" jqt "$J" '.segments | length == 2 and all(.[];
+    (.N | type == "number") and ([.P, .lambda, .L0, .l1, .alpha0, .alpha1, .barrier] |
+    all(type == "number")))'
+check "one stretch and one compress jump" \
+    jqt "$J" '[.jumps[].direction] | sort == ["compress", "stretch"]'
+check "jumps have lt, before[2], after[2]" jqt "$J" 'all(.jumps[]; (.lt | type == "number")
+    and ([.before, .after] | all(length == 2 and all(.[]; type == "number"))))'
+check "jump lengths sum to lt" \
+    jqt "$J" 'all(.jumps[]; .lt as $t | all(.before, .after; near(add; $t; 1e-9)))'
+check "cycle is valid" jqt "$J" '.cycle.class == "valid"'
+check "cycle numbers" jqt "$J" '.cycle | ([.lt_min, .lt_max, .stroke] | all(type == "number"))
+    and (.cutoff | length == 2 and all(type == "number"))'
+check "points a..g with lt and 2 lengths" jqt "$J" '.cycle.points as $p |
+    all("a", "b", "c", "d", "d*", "e", "f", "g"; $p[.] as $q |
+        ($q.lt | type == "number") and ($q.lengths | length == 2 and all(type == "number")))'
+check "stroke == lt_max - lt_min" jqt "$J" '.cycle | near(.stroke; .lt_max - .lt_min; 1e-9)'
+check "lt_max is the stretch jump" \
+    jqt "$J" 'near(.cycle.lt_max; .jumps[] | select(.direction == "stretch").lt; 1e-9)'
+check "lt_min is the compress jump" \
+    jqt "$J" 'near(.cycle.lt_min; .jumps[] | select(.direction == "compress").lt; 1e-9)'
+check "c and d share lt, f and g share lt" \
+    jqt "$J" '.cycle.points | near(.c.lt; .d.lt; 1e-9) and near(.f.lt; .g.lt; 1e-9)'
+check "cut-offs are l_I at c and l_II at d" jqt "$J" '.cycle | near(.cutoff[0];
+    .points.c.lengths[.segment_I]; 1e-9) and near(.cutoff[1]; .points.d.lengths[.segment_II]; 1e-9)'
+check "segment I has the larger lambda" jqt "$J" '.cycle as $c |
+    .segments[$c.segment_I].lambda > .segments[$c.segment_II].lambda
+    and .segments[$c.segment_I].role == "I" and $c.segment_I + $c.segment_II == 1'
+run path "$PROTO"; check "text summary exits 0" is "$rc" 0
+check "text summary has the stroke" has "$T/out" "stroke"
+check "no nan/inf in the text summary" no_nan "$T/out"
+
+# ---- 3. order independence
+segs "$T/swap.cfg" 0.6:5.0 0.8:15.0
+run path "$T/swap.cfg" --json; check "swapped scene exits 0" is "$rc" 0; cp "$T/out" "$T/swap.json"
+check "swapped: segment I is entry 1" jqt "$T/swap.json" '.cycle.segment_I == 1'
+check "swapped: same stroke and cut-offs" jq -e -n --slurpfile a "$J" \
+    --slurpfile b "$T/swap.json" '$a[0].cycle as $x | $b[0].cycle as $y |
+    [$x.stroke - $y.stroke, $x.cutoff[0] - $y.cutoff[0], $x.cutoff[1] - $y.cutoff[1]] |
+    all(. < 1e-9 and . > -1e-9)' >/dev/null
+
+# ---- 4. step independence: the jumps are located exactly, not on the sampling grid
+run path "$PROTO" --set path.step=0.5 --json; cp "$T/out" "$T/coarse.json"
+run path "$PROTO" --set path.step=0.005 --json; cp "$T/out" "$T/fine.json"
+check "jump lt independent of path.step" jq -e -n --slurpfile a "$T/coarse.json" \
+    --slurpfile b "$T/fine.json" '[$a[0].jumps[].lt] as $x | [$b[0].jumps[].lt] as $y |
+    ($x | length) == ($y | length) and ($x | length) > 0 and
+    ([range($x | length) | $x[.] - $y[.]] | all(. < 1e-9 and . > -1e-9))' >/dev/null
+
+# ---- 5. CSV outputs
+# csv_ok FILE: every row has the header's columns, no nan/inf; the l<i>_mm columns sum to
+# lt_mm within 1e-6 when the file has both
+csv_ok() {
+    no_nan "$1" && awk -F, 'NR == 1 { n = NF; for (i = 1; i <= NF; i++) {
+            if ($i == "lt_mm") t = i; if ($i ~ /^l([0-9]+|I|II)_mm$/) l[i] = 1 }; next }
+        NF != n { print "  row " NR " has " NF " columns" > "/dev/stderr"; bad = 1; exit }
+        t { s = 0; for (i in l) s += $i; if (s - $t > 1e-6 || $t - s > 1e-6) {
+            print "  row " NR ": lengths sum to " s ", lt " $t > "/dev/stderr"; bad = 1; exit } }
+        END { exit bad || NR < 2 }' "$1"
+}
+run path "$PROTO" --json --csv "$T/path.csv" --landscape "$T/land.csv"
+check "--csv --landscape exit 0" is "$rc" 0
+check "path CSV exists" [ -s "$T/path.csv" ]
+check "path CSV header" grep -q '^direction,lt_mm,l0_mm,l1_mm,energy_Nmm,force_N,stable' \
+    <(head -1 "$T/path.csv")
+check "path CSV rows consistent" csv_ok "$T/path.csv"
+check "path CSV has one row per sample" is "$(($(wc -l <"$T/path.csv") - 1))" \
+    "$(jq '.paths.stretch.n_samples + .paths.compress.n_samples' "$T/out")"
+check "path CSV has both directions" \
+    is "$(cut -d, -f1 "$T/path.csv" | sed 1d | sort -u | tr '\n' ' ')" "compress stretch "
+check "landscape header" is "$(head -1 "$T/land.csv")" "lt_mm,lI_mm,lII_mm,energy_Nmm"
+check "landscape has > 1000 rows" [ "$(wc -l <"$T/land.csv")" -gt 1001 ]
+check "landscape rows consistent" csv_ok "$T/land.csv"
+rm -f "$T/mode.csv"
+(umask 022; "$CRAWL" path "$PROTO" --csv "$T/mode.csv" >/dev/null 2>&1)
+check "CSV created with the umask's mode (644)" is "$(stat -c %a "$T/mode.csv")" 644
+
+# ---- 6. analysis = segment: monostable segments
+mono=(--set analysis=segment --set segments.1.lambda=0.4)
+run path "$PROTO" "${mono[@]}" --json; check "analysis=segment exits 0" is "$rc" 0
+check "monostable segment: bistable false, l1 null" \
+    jqt "$T/out" '.segments[1] | .bistable == false and .l1 == null'
+check "analysis=segment: no paths, no cycle" jqt "$T/out" 'has("jumps") or has("cycle") | not'
+run path "$PROTO" "${mono[@]}"; check "segment text summary exits 0" is "$rc" 0
+check "no nan/inf in the segment text summary" no_nan "$T/out"
+run path "$PROTO" --set segments.1.lambda=0.4 --json
+check "monostable for analysis=path exits 2" is "$rc" 2
+check "monostable error names the key" has "$T/err" "segments.1.lambda"
+check "monostable error gives the allowed range" has "$T/err" "allowed"
+check "no JSON on stdout after an error" [ ! -s "$T/out" ]
+run path "$PROTO" "${mono[@]}" --csv "$T/seg.csv"; check "segment CSV exits 0" is "$rc" 0
+check "segment CSV header" grep -q '^segment,l_mm' <(head -1 "$T/seg.csv")
+check "segment CSV rows consistent" csv_ok "$T/seg.csv"
+check "segment CSV has both segments" is "$(cut -d, -f1 "$T/seg.csv" | sed 1d | sort -u | tr '\n' ' ')" "0 1 "
+run path "$PROTO" "${mono[@]}" --landscape "$T/x.csv"
+check "--landscape with analysis=segment exits 2" is "$rc" 2
+
+# ---- 7. error paths: exit 2, "FILE:LINE: KEY: problem (allowed: ...)"
+while IFS='|' read -r file msg; do
+    run path "tests/scenes/$file" --json
+    check "$file exits 2" is "$rc" 2
+    check "$file message" has "$T/err" "crawl: tests/scenes/$file$msg"
+done <<'EOF'
+unknown_top.cfg|:3: speed: unknown key (allowed: segments, analysis, path, landscape)
+unknown_seg.cfg|:4: segments.1.thickness: unknown key (allowed: N, P, lambda, L0,
+type_int.cfg|:3: segments.0.N: expected an integer, got float 8.5 (allowed: [3, 64])
+type_float.cfg|:3: segments.0.P: expected a number, got string "30" (allowed: (0,
+range_lambda.cfg|:4: segments.1.lambda: 1.5 is out of range (allowed: (0, 1])
+lambda_zero.cfg|:2: segments.0.lambda: 0 is out of range (allowed: (0, 1])
+lmax_high.cfg|:3: segments.0.l_max: 10000 is out of range (allowed: [
+lmin_low.cfg|:3: segments.0.l_min: -1 is out of range (allowed: [
+missing.cfg|:3: segments.0.L0: missing required key (allowed:
+monostable.cfg|:3: segments.0.lambda: 0.4 gives a monostable segment
+too_many.cfg|:2: segments: 17 entries (allowed: 1 to
+empty_list.cfg|:2: segments: 0 entries (allowed: 1 to
+no_segments.cfg|: segments: missing required key (allowed:
+parse_error.cfg|:4:
+EOF
+while IFS='|' read -r set msg; do
+    run path "$PROTO" --set "$set"
+    check "--set $set exits 2" is "$rc" 2
+    check "--set $set message" has "$T/err" "crawl: --set $set: $msg"
+done <<'EOF'
+foo=1|foo: unknown key (allowed: segments, analysis, path, landscape)
+segments.5.lambda=0.7|segments.5.lambda: index 5 is out of range (allowed: 0..1)
+path.step=abc|path.step: abc is not a number (allowed: [
+segments.0.N=8.5|segments.0.N: 8.5 is not an integer (allowed: [3, 64])
+analysis=bogus|analysis: "bogus" is not one of the choices (allowed: "path" | "segment")
+segments.0.l_max=1e4|segments.0.l_max: 10000 is out of range (allowed: [
+nokey|expected KEY=VALUE
+EOF
+run path "$T/absent.cfg"; check "missing scene exits 2" is "$rc" 2
+check "missing scene is named" has "$T/err" "$T/absent.cfg: cannot read"
+segs "$T/one.cfg" 0.8:15.0
+segs "$T/three.cfg" 0.8:15.0 0.6:5.0 0.7:10.0
+for n in one three; do
+    run path "$T/$n.cfg" --landscape "$T/land_$n.csv"
+    check "--landscape with $n segment(s) exits 2" is "$rc" 2
+    check "--landscape with $n segment(s) writes nothing" [ ! -e "$T/land_$n.csv" ]
+done
+
+# ---- 8. atomic outputs
+run path "$PROTO" --json --csv /nonexistent_dir/x.csv
+check "unwritable --csv exits 1" is "$rc" 1
+check "unwritable --csv is named" has "$T/err" "/nonexistent_dir/x.csv"
+check "unwritable --csv: no JSON" [ ! -s "$T/out" ]
+check "unwritable --csv: no file" [ ! -e /nonexistent_dir/x.csv ]
+mkdir "$T/adir"
+run path "$PROTO" --csv "$T/adir"; check "--csv onto a directory exits 1" is "$rc" 1
+echo "keep me" >"$T/keep.csv"
+run path tests/scenes/range_lambda.cfg --csv "$T/keep.csv" --landscape "$T/keep.csv"
+check "invalid scene with --csv exits 2" is "$rc" 2
+check "invalid scene leaves the CSV untouched" is "$(cat "$T/keep.csv")" "keep me"
+check "no temporary files left" is "$(find "$T" -name '*.tmp.*' | wc -l)" 0
+if [ -w /dev/full ]; then
+    "$CRAWL" path "$PROTO" --json >/dev/full 2>"$T/err"; rc=$?
+    check "JSON onto a full disk exits 1" is "$rc" 1
+fi
+
+# ---- 9. one and three segments
+run path "$T/one.cfg" --json; check "1 segment exits 0" is "$rc" 0
+check "1 segment: no cycle, no jumps, both paths" \
+    jqt "$T/out" '(has("cycle") | not) and .jumps == [] and (.paths | has("stretch", "compress"))'
+run path "$T/three.cfg" --json; check "3 segments exits 0" is "$rc" 0
+check "3 segments: valid JSON without nan" no_nan "$T/out"
+check "3 segments: no cycle, 3 segments" jqt "$T/out" '(has("cycle") | not) and (.segments | length == 3)'
+check "3 segments: jumps in both directions" \
+    jqt "$T/out" '[.jumps[].direction] | unique == ["compress", "stretch"]'
+check "3 segments: before/after have 3 lengths summing to lt" jqt "$T/out" 'all(.jumps[];
+    .lt as $t | all(.before, .after; length == 3 and near(add; $t; 1e-9)))'
+run path "$T/three.cfg" --csv "$T/three.csv"; check "3 segments CSV exits 0" is "$rc" 0
+check "3 segments CSV rows consistent" csv_ok "$T/three.csv"
+
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]
