@@ -245,6 +245,9 @@ typedef struct {
     int stop[KC_CHAIN_MAX];
     int br[KC_CHAIN_MAX];
     int leader; /* free segment whose length parametrises the branch; -1: none free */
+    /* the next event of the current configuration piece, kept while sampling along it */
+    int ev_valid, ev, ev_who, ev_dirF;
+    double ev_s, ev_F;
 } trk;
 
 static double stop_len(const kc_segment *s, int side)
@@ -899,11 +902,79 @@ static int advance_from_stops(trk *t, kc_path *p, int d)
     }
     if (!isfinite(best))
         return KC_ERANGE;
+    t->ev_valid = 0;
     kc_sample before;
     trk_sample(t, &before);
     int released[KC_CHAIN_MAX];
     release_at(t, best, released);
     return settle(t, p, KC_JUMP_RELEASE, &before, released);
+}
+
+/* The next event of the current configuration in direction d: the leader's interval end,
+ * another free segment's interval end, a stop release, or a fold (scanned between). The
+ * state is left unchanged. */
+static void next_event(trk *t, int d)
+{
+    trk keep = *t;
+    const kc_chain *c = t->c;
+    int L = t->leader, kL = t->br[L];
+    const kc_segment *sL = &c->seg[L];
+    double s0 = t->l[L], F0 = t->F;
+    /* the leader length moves with d in a stable configuration */
+    double s_ev = d > 0 ? seg_break(sL, kL + 1) : seg_break(sL, kL);
+    int ev = EV_LEADER_END, who = L;
+    double F_ev = seg_F(sL, s_ev);
+    int dirF = (F_ev > F0) ? 1 : -1;
+    for (int i = 0; i < c->n; i++) {
+        if (i == L)
+            continue;
+        const kc_segment *s = &c->seg[i];
+        double Fi;
+        if (!t->stop[i]) {
+            double f1 = seg_F(s, seg_break(s, t->br[i])), f2 = seg_F(s, seg_break(s, t->br[i] + 1));
+            Fi = dirF > 0 ? fmax(f1, f2) : fmin(f1, f2);
+        } else {
+            Fi = seg_F(s, stop_len(s, t->stop[i]));
+            /* lower stop gives way when F rises above Fi, upper when F falls below */
+            if ((t->stop[i] < 0) != (dirF > 0))
+                continue;
+        }
+        /* events lie between F0 and F_ev (one within rounding behind F0 is due now);
+         * none at an infinite force (the lock) */
+        if (!isfinite(Fi) || dirF * (Fi - F0) < -tol_force(c) || !(dirF * (F_ev - Fi) > 0.0))
+            continue;
+        F_ev = Fi;
+        ev = t->stop[i] ? EV_RELEASE : EV_OTHER_END;
+        who = i;
+    }
+    if (ev != EV_LEADER_END)
+        s_ev = seg_inverse(sL, kL, F_ev);
+    /* fold between s0 and s_ev: only with a negative-stiffness leader */
+    lt_ctx x = {t, 0.0};
+    int n_free = 0;
+    for (int i = 0; i < c->n; i++)
+        n_free += !t->stop[i];
+    if (seg_sign(sL, kL) < 0 && n_free > 1) {
+        double sp = s0;
+        for (int k = 1; k <= FOLD_SAMPLES; k++) {
+            double sk = s0 + (s_ev - s0) * k / FOLD_SAMPLES;
+            if (k == FOLD_SAMPLES)
+                sk = s_ev - (s_ev - s0) * 1e-9;
+            if (fold_fn(sk, &x) <= 0.0) {
+                s_ev = root_bracketed(fold_fn, &x, sp, sk);
+                ev = EV_FOLD;
+                break;
+            }
+            sp = sk;
+        }
+    }
+    keep.ev_valid = 1;
+    keep.ev = ev;
+    keep.ev_who = who;
+    keep.ev_dirF = dirF;
+    keep.ev_s = s_ev;
+    keep.ev_F = F_ev;
+    *t = keep;
 }
 
 /* Advance the exact tracker in direction d to total length target (mm). */
@@ -921,55 +992,12 @@ static int advance_to(trk *t, kc_path *p, int d, double target)
         }
         int L = t->leader, kL = t->br[L];
         const kc_segment *sL = &c->seg[L];
-        double s0 = t->l[L], F0 = t->F;
-        /* the leader length moves with d in a stable configuration */
-        double s_ev = d > 0 ? seg_break(sL, kL + 1) : seg_break(sL, kL);
-        int ev = EV_LEADER_END, who = L;
-        double F_ev = seg_F(sL, s_ev);
-        int dirF = (F_ev > F0) ? 1 : -1;
-        for (int i = 0; i < c->n; i++) {
-            if (i == L)
-                continue;
-            const kc_segment *s = &c->seg[i];
-            double Fi;
-            if (!t->stop[i]) {
-                double f1 = seg_F(s, seg_break(s, t->br[i])), f2 = seg_F(s, seg_break(s, t->br[i] + 1));
-                Fi = dirF > 0 ? fmax(f1, f2) : fmin(f1, f2);
-            } else {
-                Fi = seg_F(s, stop_len(s, t->stop[i]));
-                /* lower stop gives way when F rises above Fi, upper when F falls below */
-                if ((t->stop[i] < 0) != (dirF > 0))
-                    continue;
-            }
-            /* events lie between F0 and F_ev (one within rounding behind F0 is due now);
-             * none at an infinite force (the lock) */
-            if (!isfinite(Fi) || dirF * (Fi - F0) < -tol_force(c) || !(dirF * (F_ev - Fi) > 0.0))
-                continue;
-            F_ev = Fi;
-            ev = t->stop[i] ? EV_RELEASE : EV_OTHER_END;
-            who = i;
-        }
-        if (ev != EV_LEADER_END)
-            s_ev = seg_inverse(sL, kL, F_ev);
-        /* fold between s0 and s_ev: only with a negative-stiffness leader */
+        double s0 = t->l[L];
         lt_ctx x = {t, target};
-        int n_free = 0;
-        for (int i = 0; i < c->n; i++)
-            n_free += !t->stop[i];
-        if (seg_sign(sL, kL) < 0 && n_free > 1) {
-            double sp = s0;
-            for (int k = 1; k <= FOLD_SAMPLES; k++) {
-                double sk = s0 + (s_ev - s0) * k / FOLD_SAMPLES;
-                if (k == FOLD_SAMPLES)
-                    sk = s_ev - (s_ev - s0) * 1e-9;
-                if (fold_fn(sk, &x) <= 0.0) {
-                    s_ev = root_bracketed(fold_fn, &x, sp, sk);
-                    ev = EV_FOLD;
-                    break;
-                }
-                sp = sk;
-            }
-        }
+        if (!t->ev_valid)
+            next_event(t, d);
+        int ev = t->ev, who = t->ev_who, dirF = t->ev_dirF;
+        double s_ev = t->ev_s, F_ev = t->ev_F;
         /* the target before the event? */
         double lt_ev = trk_set(t, s_ev);
         if (d * (lt_ev - target) >= 0.0) {
@@ -978,6 +1006,7 @@ static int advance_to(trk *t, kc_path *p, int d, double target)
             t->lt = target;
             return KC_OK;
         }
+        t->ev_valid = 0; /* the configuration changes now */
         kc_sample before;
         trk_sample(t, &before);
         int released[KC_CHAIN_MAX] = {0};
@@ -1159,9 +1188,6 @@ static int trace_stepping(const kc_chain *c, int d, const kc_path_opts *o, kc_pa
             break;
         kc_sample cur;
         trk_from_lengths(&t, x, lt);
-        if (t.leader >= 0 && trk_polish(&t, lt) == KC_OK)
-            for (int i = 0; i < n; i++)
-                x[i] = t.l[i];
         trk_sample(&t, &cur);
         double move = 0.0;
         for (int i = 0; i < n; i++)

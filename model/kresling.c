@@ -58,11 +58,10 @@ static void energy_raw(const kc_segment *s, double l, double *E, double *dE, dou
 {
     double ch, sh;
     half_angles(s, l, &ch, &sh);
-    double R2 = sq(s->R), Bg = s->B_g, sphi = sin(s->phi), cphi = cos(s->phi);
-    double psi = 0.5 * s->th0 - s->phi;
+    double R2 = sq(s->R), Bg = s->B_g, sphi = s->sphi, cphi = s->cphi;
     double sin_th = 2.0 * sh * ch, cos_th = ch * ch - sh * sh;
     double c_thphi = cos_th * cphi + sin_th * sphi; /* cos(theta - phi) */
-    double C = ch * cos(psi) - sh * sin(psi);
+    double C = ch * s->cpsi - sh * s->spsi;
     double S = sh * s->c0h - ch * s->s0h;
     double D = -8.0 * R2 * sphi * C * S;
     double b = sqrt(sq(Bg) + D);
@@ -232,6 +231,10 @@ int kc_segment_init(kc_segment *s, const kc_segment_params *p, int require_bista
     s->c0h = s->th0_is_pi ? 0.0 : cos(0.5 * s->th0);
     s->s0h = s->th0_is_pi ? 1.0 : sin(0.5 * s->th0);
     s->c0 = sq(s->c0h) - sq(s->s0h);
+    s->sphi = sin(s->phi);
+    s->cphi = cos(s->phi);
+    s->spsi = sin(0.5 * s->th0 - s->phi);
+    s->cpsi = cos(0.5 * s->th0 - s->phi);
     s->l_geo_max = length_at_theta(s, 0.0);
     s->l_geo_min = s->th0_is_pi ? p->L0 : length_at_theta(s, M_PI);
     s->l1 = s->bistable ? kc_length_at_alpha(s, s->alpha1) : NAN;

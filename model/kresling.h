@@ -43,6 +43,7 @@ typedef struct {
     /* private */
     double th0;     /* alpha0 + 2 phi */
     double c0, s0h, c0h; /* cos(th0), sin(th0/2), cos(th0/2) */
+    double sphi, cphi, spsi, cpsi; /* sin, cos of phi and of psi = th0/2 - phi */
     int th0_is_pi;  /* lambda == 1: state (0) sits on the end of the monotonic range */
 } kc_segment;
 
