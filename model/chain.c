@@ -754,6 +754,20 @@ static int gradient_flow(const kc_chain *c, double *x)
     return st;
 }
 
+/* How far x0 + t sign v can go (t >= 0) before a segment meets a stop. */
+static double ray_room(const kc_chain *c, const double *x0, const double *v, double sign)
+{
+    double tmax = INFINITY;
+    for (int i = 0; i < c->n; i++) {
+        double vi = sign * v[i];
+        if (vi > 0.0)
+            tmax = fmin(tmax, (c->seg[i].hi - x0[i]) / vi);
+        else if (vi < 0.0)
+            tmax = fmin(tmax, (c->seg[i].lo - x0[i]) / vi);
+    }
+    return tmax;
+}
+
 /* Land a jump: from the state where the tracked minimum ends, follow the energy downhill
  * at fixed total length. The descent ray along the unstable direction is scanned for the
  * first point where the energy stops decreasing (no slow gradient flow near the fold),
@@ -774,54 +788,80 @@ static int land(trk *t, const int *released)
         if (released[i] && fabs(v[i]) > 1e-6)
             sign = (v[i] > 0.0) == (released[i] < 0) ? 1 : -1;
     if (!sign) {
-        double eps = 1e-4, y1[KC_CHAIN_MAX], y2[KC_CHAIN_MAX], scale = 0.0;
-        for (int i = 0; i < n; i++)
-            scale = fmax(scale, c->seg[i].hi - c->seg[i].lo);
-        eps *= scale;
+        /* at a fold E ~ E* + c t^3 along v: the first slope that rises above rounding, at
+         * growing t, tells the downhill side (where v runs into a stop at once, the other) */
+        double vmax = 0.0, scale = 0.0;
         for (int i = 0; i < n; i++) {
-            y1[i] = fmin(fmax(x0[i] + eps * v[i], c->seg[i].lo), c->seg[i].hi);
-            y2[i] = fmin(fmax(x0[i] - eps * v[i], c->seg[i].lo), c->seg[i].hi);
+            vmax = fmax(vmax, fabs(v[i]));
+            scale = fmax(scale, c->seg[i].hi - c->seg[i].lo);
         }
-        sign = kc_chain_energy(c, y1) <= kc_chain_energy(c, y2) ? 1 : -1;
+        ray_ctx rc = {c, x0, v};
+        double room = ray_room(c, x0, v, 1.0), tol = 1e-10 * c->force_scale * vmax;
+        sign = 1;
+        for (double ts = 1e-12 * scale; ts < room && ts < 1e-2 * scale; ts *= 2.0) {
+            double sl = ray_slope(ts, &rc);
+            if (fabs(sl) > tol) {
+                sign = sl < 0.0 ? 1 : -1;
+                break;
+            }
+        }
+        if (ray_room(c, x0, v, sign) <= 0.0)
+            sign = -sign;
     }
-    for (int i = 0; i < n; i++)
-        v[i] *= sign;
-    double tmax = INFINITY;
-    for (int i = 0; i < n; i++) {
-        if (v[i] > 0.0)
-            tmax = fmin(tmax, (c->seg[i].hi - x0[i]) / v[i]);
-        else if (v[i] < 0.0)
-            tmax = fmin(tmax, (c->seg[i].lo - x0[i]) / v[i]);
-    }
+    /* the chosen side first; if it leads nowhere (a degenerate fold, e.g. two identical
+     * segments, where the cubic term vanishes), the other side */
     int n_free = 0;
     for (int i = 0; i < n; i++)
         n_free += !t->stop[i];
-    double x[KC_CHAIN_MAX];
-    if (n_free <= 2) {
-        /* the feasible set is a line: the first minimum along it is where the flow ends */
-        double tstar = ray_descend(c, x0, v, tmax);
+    trk start = *t;
+    for (int attempt = 0; attempt < 2; attempt++, sign = -sign) {
+        *t = start;
+        double w[KC_CHAIN_MAX], x[KC_CHAIN_MAX];
         for (int i = 0; i < n; i++)
-            x[i] = x0[i] + tstar * v[i];
-    } else {
-        /* kick off the flat fold along the unstable direction, then follow the flow */
-        double tk = kick_length(c, x0, v, tmax);
-        for (int i = 0; i < n; i++)
-            x[i] = x0[i] + tk * v[i];
-        st = gradient_flow(c, x);
+            w[i] = sign * v[i];
+        double tmax = ray_room(c, x0, w, 1.0);
+        if (n_free <= 2) {
+            /* the feasible set is a line: the first minimum along it ends the flow */
+            double tstar = ray_descend(c, x0, w, tmax);
+            for (int i = 0; i < n; i++)
+                x[i] = x0[i] + tstar * w[i];
+        } else {
+            /* kick off the flat fold along the unstable direction, then follow the flow */
+            double tk = kick_length(c, x0, w, tmax);
+            for (int i = 0; i < n; i++)
+                x[i] = x0[i] + tk * w[i];
+            st = gradient_flow(c, x);
+            if (st)
+                continue;
+        }
+        fix_sum(c, x, t->lt);
+        st = descend(c, x);
         if (st)
-            return st;
+            continue;
+        double lt = t->lt, moved = 0.0;
+        trk_from_lengths(t, x, lt);
+        if (t->leader >= 0 && trk_polish(t, lt) != KC_OK)
+            trk_from_lengths(t, x, lt); /* keep the descent result */
+        kc_sample s;
+        trk_sample(t, &s);
+        double hmin = INFINITY, scale = 0.0;
+        for (int i = 0; i < n; i++) {
+            moved = fmax(moved, fabs(t->l[i] - x0[i]));
+            scale = fmax(scale, c->seg[i].hi - c->seg[i].lo);
+            if (!t->stop[i])
+                hmin = fmin(hmin, fabs(seg_h(&c->seg[i], t->l[i])));
+        }
+        /* a landing must be a strict minimum, not a marginal point on an inflection */
+        if (s.stable && moved > 1e-6 * (1.0 + lt) && hmin > 1e-9 * c->force_scale / scale)
+            return KC_OK;
+        st = KC_EUNSTABLE;
+        if (released[0] || released[n - 1] || n > 2) /* (no second side for a release) */
+            for (int i = 0; i < n; i++)
+                if (released[i])
+                    attempt = 2;
     }
-    fix_sum(c, x, t->lt);
-    st = descend(c, x);
-    if (st)
-        return st;
-    double lt = t->lt;
-    trk_from_lengths(t, x, lt);
-    if (t->leader >= 0 && trk_polish(t, lt) != KC_OK)
-        trk_from_lengths(t, x, lt); /* keep the descent result */
-    kc_sample s;
-    trk_sample(t, &s);
-    return s.stable ? KC_OK : KC_EUNSTABLE;
+    *t = start;
+    return st;
 }
 
 /* ---------------------------------------------------------------- exact tracking */

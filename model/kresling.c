@@ -10,7 +10,7 @@
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_roots.h>
 
-#define KC_INFL_SAMPLES 512
+#define KC_INFL_SAMPLES 512 /* uniform samples when searching sign changes */
 
 static double sq(double x)
 {
@@ -67,7 +67,7 @@ static void energy_raw(const kc_segment *s, double l, double *E, double *dE, dou
     double b = sqrt(sq(Bg) + D);
     double eps = D / (Bg * (b + Bg));
     *E = 0.5 * eps * eps;
-    if (sh == 0.0) { /* geometric maximum: dl/dalpha = 0, the segment locks */
+    if (sh == 0.0 || l >= s->l_geo_max) { /* geometric maximum: dl/dalpha = 0, it locks */
         *dE = INFINITY;
         *d2E = INFINITY;
         return;
@@ -156,18 +156,27 @@ static double brent_root(double (*f)(double, void *), void *ctx, double a, doubl
     return x;
 }
 
-/* First sign change of f on the open interval (a, b), sampled at n points, refined. */
+/* Sign changes of f on the open interval (a, b), refined by Brent: sampled at n uniform
+ * points plus geometric points near both ends (at lambda = 1 the spinodal piece next to the
+ * contracted stop is only hundredths of a mm wide). */
 static int sign_changes(double (*f)(double, void *), void *ctx, double a, double b, int n,
                         double *roots, int max_roots)
 {
+    enum { GEO = 40 };
+    double x[KC_INFL_SAMPLES + 2 * GEO + 2];
+    int m = 0;
+    for (int k = GEO; k >= 1; k--)
+        x[m++] = a + (b - a) * ldexp(1.0, -k - 9);
+    for (int i = 1; i <= n; i++)
+        x[m++] = a + (b - a) * i / (n + 1);
+    for (int k = 1; k <= GEO; k++)
+        x[m++] = b - (b - a) * ldexp(1.0, -k - 9);
     int count = 0;
-    double h = (b - a) / (n + 1);
-    double x0 = a + h, f0 = f(x0, ctx);
-    for (int i = 2; i <= n && count < max_roots; i++) {
-        double x1 = a + i * h, f1 = f(x1, ctx);
+    double f0 = f(x[0], ctx);
+    for (int i = 1; i < m && count < max_roots; i++) {
+        double f1 = f(x[i], ctx);
         if ((f0 < 0.0) != (f1 < 0.0) && isfinite(f0) && isfinite(f1))
-            roots[count++] = brent_root(f, ctx, x0, x1);
-        x0 = x1;
+            roots[count++] = brent_root(f, ctx, x[i - 1], x[i]);
         f0 = f1;
     }
     return count;
