@@ -880,6 +880,14 @@ static int record_jump(kc_path *p, int kind, const kc_sample *before, const kc_s
 {
     if (p->n_jumps >= KC_MAX_JUMPS)
         return KC_ENOCONV;
+    if (p->n_jumps > 0) { /* the same jump again: a degenerate point the tracer cannot pass */
+        const kc_jump *q = &p->jumps[p->n_jumps - 1];
+        double d = fabs(q->lt - before->lt);
+        for (int i = 0; i < KC_CHAIN_MAX; i++)
+            d = fmax(d, fabs(q->before.l[i] - before->l[i]) + fabs(q->after.l[i] - after->l[i]));
+        if (d <= 1e-9 * (1.0 + before->lt))
+            return KC_ENOCONV;
+    }
     kc_jump *j = &p->jumps[p->n_jumps++];
     j->direction = p->direction;
     j->kind = kind;
@@ -1256,6 +1264,7 @@ int kc_path_trace(const kc_chain *c, int direction, const kc_path_opts *o, kc_pa
      * residual (its minimiser stops at the tolerance of a plain descent) */
     if (!st && o->exact && (p->max_negative > 1 || p->max_force_residual > tol_force(c)))
         st = KC_EINVARIANT;
+    p->status = st;
     return st;
 }
 

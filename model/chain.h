@@ -64,6 +64,7 @@ typedef struct {
     kc_sample *samples;         /* in path order; jumps appear as before/after pairs */
     int n_jumps;
     kc_jump jumps[KC_MAX_JUMPS];
+    int status;                 /* KC_OK, or why tracing stopped early (samples so far kept) */
     double max_force_residual;  /* N, worst |F_i - F| over free segments of all samples */
     int max_negative;           /* most negative-stiffness free segments in any sample */
 } kc_path;

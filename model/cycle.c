@@ -103,8 +103,9 @@ int kc_cycle_trace(const kc_chain *c, double step, double min_jump, kc_path *str
     double lt_b = lb[0] + lb[1], lt_d = ld[0] + ld[1];
     kc_path_opts os = {1, step, 1, &lt_b}, oc = {1, step, 1, &lt_d};
     int st = kc_path_trace(c, KC_STRETCH, &os, stretch);
+    int st2 = kc_path_trace(c, KC_COMPRESS, &oc, compress);
     if (!st)
-        st = kc_path_trace(c, KC_COMPRESS, &oc, compress);
+        st = st2;
 
     int ns = 0, nc = 0;
     const kc_jump *js = st ? NULL : main_jump(stretch, 2, min_jump, &ns);

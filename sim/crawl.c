@@ -137,7 +137,13 @@ static int cmd_path(int argc, char **argv)
         r.solve_s = now_s() - t0;
         r.path[0] = &paths[0];
         r.path[1] = &paths[1];
-        if (st) {
+        if (st && r.cycle && cycle.cls == KC_CYCLE_DEGENERATE) {
+            /* identical segments: the paths branch symmetrically, the tracer stops there */
+            fprintf(stderr, "crawl: %s: identical segments (cycle class \"degenerate\"): the "
+                            "equilibrium paths bifurcate symmetrically; reported up to where "
+                            "tracing stopped (%s)\n",
+                    sc.file, kc_strerror(st));
+        } else if (st) {
             fprintf(stderr, "crawl: %s: equilibrium path failed: %s\n", sc.file, kc_strerror(st));
             rc = EXIT_SOLVER;
         }

@@ -181,10 +181,11 @@ json_t *kc_report_json(const kc_report *r)
             const char *name = p->direction > 0 ? "stretch" : "compress";
             json_object_set_new(
                 paths, name,
-                json_pack("{s:o, s:o, s:i, s:i, s:o, s:i}", "lt_start", num(p->lt_start), "lt_end",
-                          num(p->lt_end), "n_samples", p->n_samples, "n_jumps", p->n_jumps,
-                          "max_force_residual", num(p->max_force_residual),
-                          "max_negative_stiffness", p->max_negative));
+                json_pack("{s:o, s:o, s:i, s:i, s:o, s:i, s:b, s:s}", "lt_start", num(p->lt_start),
+                          "lt_end", num(p->lt_end), "n_samples", p->n_samples, "n_jumps",
+                          p->n_jumps, "max_force_residual", num(p->max_force_residual),
+                          "max_negative_stiffness", p->max_negative, "complete", p->status == KC_OK,
+                          "status", kc_strerror(p->status)));
             for (int j = 0; j < p->n_jumps; j++) {
                 const kc_jump *J = &p->jumps[j];
                 json_array_append_new(
@@ -245,9 +246,10 @@ void kc_report_text(const kc_report *r, FILE *f)
         return;
     for (int d = 0; d < 2; d++) {
         const kc_path *p = r->path[d];
-        fprintf(f, "\n%s path, l_t %.6f -> %.6f mm: %d jump%s\n",
+        fprintf(f, "\n%s path, l_t %.6f -> %.6f mm: %d jump%s%s%s\n",
                 p->direction > 0 ? "stretch" : "compress", p->lt_start, p->lt_end, p->n_jumps,
-                p->n_jumps == 1 ? "" : "s");
+                p->n_jumps == 1 ? "" : "s", p->status ? "; INCOMPLETE: " : "",
+                p->status ? kc_strerror(p->status) : "");
         for (int j = 0; j < p->n_jumps; j++) {
             const kc_jump *J = &p->jumps[j];
             fprintf(f, "  jump (%s%s) at l_t = %.9f mm: l = ", jump_kind(J->kind),
