@@ -21,3 +21,9 @@ if(KC_SANITIZE_TESTS)
   add_test(NAME cli_san COMMAND ${CMAKE_COMMAND} -E env CRAWL=$<TARGET_FILE:crawl_san>
            bash ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 endif()
+
+# The README's scene-key table is generated from the schema: it must be current.
+add_test(NAME readme_schema
+         COMMAND bash -c "diff <(\"$1\" schema --markdown) <(sed -n '/<!-- schema:begin -->/,/<!-- schema:end -->/p' README.md | sed '1d;$d')"
+                 _ $<TARGET_FILE:crawl>
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
