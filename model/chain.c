@@ -238,17 +238,7 @@ int kc_state_check(const kc_chain *c, kc_sample *s, double *resid)
 
 /* ---------------------------------------------------------------- tracker state */
 
-typedef struct {
-    const kc_chain *c;
-    double lt, F;
-    double l[KC_CHAIN_MAX];
-    int stop[KC_CHAIN_MAX];
-    int br[KC_CHAIN_MAX];
-    int leader; /* free segment whose length parametrises the branch; -1: none free */
-    /* the next event of the current configuration piece, kept while sampling along it */
-    int ev_valid, ev, ev_who, ev_dirF;
-    double ev_s, ev_F;
-} trk;
+typedef kc_tracker trk; /* the tracker state, see chain.h */
 
 static double stop_len(const kc_segment *s, int side)
 {
@@ -1273,4 +1263,37 @@ void kc_path_free(kc_path *p)
     free(p->samples);
     p->samples = NULL;
     p->n_samples = p->cap = 0;
+}
+
+/* ---------------------------------------------------------------- incremental tracking */
+
+int kc_tracker_start(kc_tracker *t, const kc_chain *c, int direction)
+{
+    trk_start(t, c, direction);
+    return KC_OK;
+}
+
+int kc_tracker_move(kc_tracker *t, double lt, kc_path *events)
+{
+    if (!(lt >= t->c->lt_contracted - 1e-9 && lt <= t->c->lt_extended + 1e-9))
+        return KC_ERANGE;
+    int d = lt > t->lt ? KC_STRETCH : KC_COMPRESS;
+    if (events) {
+        events->n_jumps = 0;
+        events->n_samples = 0;
+        events->direction = d;
+    }
+    kc_path scratch;
+    memset(&scratch, 0, sizeof scratch);
+    kc_path *p = events ? events : &scratch;
+    p->direction = d;
+    t->ev_valid = 0; /* the event search depends on the direction */
+    int st = advance_to(t, p, d, lt);
+    kc_path_free(&scratch);
+    return st;
+}
+
+void kc_tracker_sample(const kc_tracker *t, kc_sample *s)
+{
+    trk_sample(t, s);
 }

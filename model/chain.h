@@ -82,6 +82,27 @@ typedef struct {
 int kc_path_trace(const kc_chain *c, int direction, const kc_path_opts *o, kc_path *p);
 void kc_path_free(kc_path *p);
 
+/* Incremental tracking along the hysteretic equilibrium (a drive that goes back and forth):
+ * the state follows its branch in whichever direction l_t moves and jumps where the branch
+ * ends, exactly as kc_path_trace does. Fields are private. */
+typedef struct {
+    const kc_chain *c;
+    double lt, F;
+    double l[KC_CHAIN_MAX];
+    int stop[KC_CHAIN_MAX];
+    int br[KC_CHAIN_MAX];
+    int leader;
+    int ev_valid, ev, ev_who, ev_dirF;
+    double ev_s, ev_F;
+} kc_tracker;
+
+/* Start with every segment at state (0) (direction KC_STRETCH) or (1) (KC_COMPRESS). */
+int kc_tracker_start(kc_tracker *t, const kc_chain *c, int direction);
+/* Move to total length lt (mm) in [lt_contracted, lt_extended] (else KC_ERANGE). Jumps on
+ * the way are recorded in events->jumps (events may be NULL); free it with kc_path_free. */
+int kc_tracker_move(kc_tracker *t, double lt, kc_path *events);
+void kc_tracker_sample(const kc_tracker *t, kc_sample *s);
+
 /* Check a state: KKT conditions (force residual returned in *resid, N) and the
  * constrained Hessian (Cholesky); fills s->F, s->E, s->n_negative, s->stable. */
 int kc_state_check(const kc_chain *c, kc_sample *s, double *resid);

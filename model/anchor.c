@@ -1,0 +1,146 @@
+#include "model/anchor.h"
+
+#include <math.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_roots.h>
+
+static void sub(const double *a, const double *b, double *r)
+{
+    for (int i = 0; i < 3; i++)
+        r[i] = a[i] - b[i];
+}
+
+static double dot(const double *a, const double *b)
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static void cross(const double *a, const double *b, double *r)
+{
+    r[0] = a[1] * b[2] - a[2] * b[1];
+    r[1] = a[2] * b[0] - a[0] * b[2];
+    r[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static void unit(double *a)
+{
+    double n = sqrt(dot(a, a));
+    for (int i = 0; i < 3; i++)
+        a[i] /= n;
+}
+
+static void vertex(const kc_segment *s, int j, double rot, double z, double *v)
+{
+    double ang = 2.0 * M_PI * j / s->p.N + rot;
+    v[0] = s->R * cos(ang);
+    v[1] = s->R * sin(ang);
+    v[2] = z;
+}
+
+void kc_anchor_tip_at(const kc_segment *s, const kc_anchor_params *a, int k, double l,
+                      kc_anchor_tip *tip)
+{
+    int N = s->p.N, j = a->count > 0 ? k * N / a->count : 0;
+    double alpha = kc_alpha_at_length(s, l);
+    double E0[3], E1[3], A[3];
+    if (a->top) { /* facet (B_j, T_j, T_j+1) */
+        vertex(s, j, alpha, l, E0);
+        vertex(s, j + 1, alpha, l, E1);
+        vertex(s, j, 0.0, 0.0, A);
+    } else { /* facet (B_j, B_j+1, T_j+1) */
+        vertex(s, j, 0.0, 0.0, E0);
+        vertex(s, j + 1, 0.0, 0.0, E1);
+        vertex(s, j + 1, alpha, l, A);
+    }
+    double e[3], M[3], MA[3], u[3], m[3];
+    sub(E1, E0, e);
+    unit(e);
+    for (int i = 0; i < 3; i++)
+        M[i] = 0.5 * (E0[i] + E1[i]);
+    sub(M, A, MA); /* away from the apex */
+    double pe = dot(MA, e);
+    for (int i = 0; i < 3; i++)
+        u[i] = MA[i] - pe * e[i];
+    unit(u);
+    cross(e, u, m);
+    if (m[2] * (a->top ? 1.0 : -1.0) < 0.0)
+        for (int i = 0; i < 3; i++)
+            m[i] = -m[i];
+    double sd[3], nd[3];
+    for (int i = 0; i < 3; i++)
+        sd[i] = cos(a->bend) * u[i] + sin(a->bend) * m[i];
+    cross(e, sd, nd);
+    tip->radius = -1.0;
+    for (int c = 0; c < 8; c++) {
+        double along = a->sheet_length + ((c & 1) ? a->foam_length : 0.0);
+        double across = ((c & 2) ? 0.5 : -0.5) * a->foam_width;
+        double normal = ((c & 4) ? 0.5 : -0.5) * a->foam_thick;
+        double p[3];
+        for (int i = 0; i < 3; i++)
+            p[i] = M[i] + along * sd[i] + across * e[i] + normal * nd[i];
+        double r = hypot(p[0], p[1]);
+        if (r > tip->radius) {
+            tip->radius = r;
+            tip->z = p[2];
+            tip->angle = atan2(p[1], p[0]);
+            for (int i = 0; i < 3; i++)
+                tip->pos[i] = p[i];
+        }
+    }
+}
+
+double kc_anchor_radius(const kc_segment *s, const kc_anchor_params *a, double l)
+{
+    if (a->count <= 0)
+        return 0.0;
+    kc_anchor_tip t;
+    kc_anchor_tip_at(s, a, 0, l, &t);
+    return t.radius;
+}
+
+typedef struct {
+    const kc_segment *s;
+    kc_anchor_params a;
+    double l, target;
+} design_ctx;
+
+static double design_fn(double bend, void *v)
+{
+    design_ctx *d = v;
+    d->a.bend = bend;
+    return kc_anchor_radius(d->s, &d->a, d->l) - d->target;
+}
+
+int kc_anchor_design(const kc_segment *s, const kc_anchor_params *a, double cutoff,
+                     double pipe_radius, double *bend)
+{
+    design_ctx d = {s, *a, cutoff, pipe_radius};
+    d.a.count = a->count > 0 ? a->count : 1;
+    const int M = 180;
+    double lo = -M_PI / 2, f0 = design_fn(lo, &d);
+    /* scan for the first crossing (the radius need not be monotonic in the bend) */
+    for (int k = 1; k <= M; k++) {
+        double b = -M_PI / 2 + M_PI * k / M, f1 = design_fn(b, &d);
+        if ((f0 < 0.0) != (f1 < 0.0)) {
+            gsl_function F = {design_fn, &d};
+            gsl_root_fsolver *r = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
+            double x = 0.5 * (lo + b);
+            if (r && gsl_root_fsolver_set(r, &F, lo, b) == GSL_SUCCESS)
+                for (int it = 0; it < 200; it++) {
+                    if (gsl_root_fsolver_iterate(r) != GSL_SUCCESS)
+                        break;
+                    x = gsl_root_fsolver_root(r);
+                    if (gsl_root_test_interval(gsl_root_fsolver_x_lower(r),
+                                               gsl_root_fsolver_x_upper(r), 1e-15, 0.0) ==
+                        GSL_SUCCESS)
+                        break;
+                }
+            gsl_root_fsolver_free(r);
+            *bend = x;
+            return KC_OK;
+        }
+        lo = b;
+        f0 = f1;
+    }
+    return KC_EDOM;
+}
