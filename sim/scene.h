@@ -10,6 +10,19 @@
 
 #define KC_MAX_SEGMENTS 8 /* = KC_CHAIN_MAX, the solver's limit */
 
+/* One group of anchors on a segment (paper table 3); geometry as in model/anchor.h. */
+typedef struct {
+    int segment;           /* index into segments */
+    int count;             /* anchors around the segment */
+    char edge[8];          /* "top" | "bottom": which end-polygon edge carries the hinge */
+    double sheet_length;   /* mm */
+    double foam_length;    /* mm */
+    double foam_width;     /* mm */
+    double foam_thickness; /* mm */
+    double bend;           /* deg; NAN: designed so the foam just touches at the cut-off */
+    double cutoff;         /* mm; NAN: the cycle's cut-off (I at c, II at d) */
+} kc_scene_anchor;
+
 typedef struct {
     char file[512];                /* scene file path as given */
     int n_segments;                /* 1 .. KC_MAX_SEGMENTS */
@@ -19,6 +32,28 @@ typedef struct {
     double path_min_jump;          /* mm, smallest length change of a discernible jump */
     int landscape_n_lt;            /* grid points along l_t of the energy landscape */
     int landscape_n_l;             /* grid points along l_I of the energy landscape */
+    int n_anchors;                 /* anchor groups, 0 .. KC_MAX_SEGMENTS */
+    kc_scene_anchor anchors[KC_MAX_SEGMENTS];
+    double pipe_radius;            /* mm; NAN: no pipe */
+    double pipe_mu;                /* Coulomb friction coefficient, - */
+    double pipe_incline;           /* deg from horizontal; the head points uphill if > 0 */
+    double gravity;                /* m/s^2 */
+    char engine[16];               /* "ode" | "analytic" */
+    char dynamics[16];             /* "quasi_static" | "dynamic" */
+    double robot_mass;             /* g, total */
+    double robot_tail_fraction;    /* -, share of the mass in the tail plate (rest: head) */
+    double foam_stiffness;         /* N/mm, normal force per mm of foam interference */
+    double foam_damping;           /* N s/mm */
+    double drive_cycle_time;       /* s, one l_t cycle lt_min -> lt_max -> lt_min */
+    int drive_cycles;              /* cycles to run */
+    double drive_snap_time;        /* s, duration of a jump (l_t held) */
+    double drive_lt_min;           /* mm; NAN: the compress jump's l_t minus drive.margin */
+    double drive_lt_max;           /* mm; NAN: the stretch jump's l_t plus drive.margin */
+    double drive_margin;           /* mm */
+    double drive_dt;               /* s, time step */
+    double measured_gait;          /* mm per cycle; NAN: not measured */
+    double measured_speed;         /* mm/s; NAN: not measured */
+    double measured_cycle_time;    /* s; NAN: not measured */
 } kc_scene;
 
 /* Overrides ("--set KEY=VALUE" on the command line, sets[] here):

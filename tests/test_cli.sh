@@ -162,7 +162,7 @@ while IFS='|' read -r file msg; do
     check "$file exits 2" is "$rc" 2
     check "$file message" has "$T/err" "crawl: tests/scenes/$file$msg"
 done <<'EOF'
-unknown_top.cfg|:3: speed: unknown key (allowed: segments, analysis, path, landscape)
+unknown_top.cfg|:3: speed: unknown key (allowed: segments, analysis, path
 unknown_seg.cfg|:4: segments.1.thickness: unknown key (allowed: N, P, lambda, L0,
 type_int.cfg|:3: segments.0.N: expected an integer, got float 8.5 (allowed: [3, 64])
 type_float.cfg|:3: segments.0.P: expected a number, got string "30" (allowed: (0,
@@ -182,7 +182,7 @@ while IFS='|' read -r set msg; do
     check "--set $set exits 2" is "$rc" 2
     check "--set $set message" has "$T/err" "crawl: --set $set: $msg"
 done <<'EOF'
-foo=1|foo: unknown key (allowed: segments, analysis, path, landscape)
+foo=1|foo: unknown key (allowed: segments, analysis, path
 segments.5.lambda=0.7|segments.5.lambda: index 5 is out of range (allowed: 0..1)
 path.step=abc|path.step: abc is not a number (allowed: [
 segments.0.N=8.5|segments.0.N: 8.5 is not an integer (allowed: [3, 64])

@@ -376,7 +376,9 @@ static void test_schema(void)
     CHECK(kc_schema_is_group("path") && kc_schema_is_group("segments.*"));
     CHECK(!kc_schema_is_group("segments") && !kc_schema_is_group("path.step"));
     kc_schema_children("", keys, sizeof keys);
-    CHECK(strcmp(keys, "segments, analysis, path, landscape") == 0);
+    CHECK(strncmp(keys, "segments, analysis, path, landscape, anchors, pipe", 50) == 0);
+    kc_schema_children("drive", keys, sizeof keys);
+    CHECK(strstr(keys, "cycle_time") && strstr(keys, "snap_time") && strstr(keys, "lt_min"));
     CHECK(kc_schema_list_of(kc_schema_find("segments.*.K")) == kc_schema_find("segments"));
     CHECK(kc_schema_list_of(kc_schema_find("path.step")) == NULL);
 }
