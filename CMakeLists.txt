@@ -12,13 +12,14 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
 pkg_check_modules(LIBCONFIG REQUIRED IMPORTED_TARGET libconfig)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
+pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
 
 set(KC_WARNINGS -Wall -Wextra -pedantic -Wshadow -Wconversion -Werror=implicit-function-declaration)
 set(KC_SAN_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
 option(KC_SANITIZE_TESTS "Also build and run every test under ASan+UBSan" ON)
 
-set(KC_MODEL_SOURCES model/status.c model/kresling.c model/chain.c model/cycle.c model/anchor.c)
-set(KC_SIM_SOURCES sim/scene.c sim/schema.c sim/report.c)
+set(KC_MODEL_SOURCES model/status.c model/kresling.c model/chain.c model/cycle.c model/anchor.c model/gait.c)
+set(KC_SIM_SOURCES sim/scene.c sim/schema.c sim/report.c sim/world.c sim/run.c)
 
 # kc_add_libs(SUFFIX FLAGS...): the model and sim libraries, once per build flavour.
 function(kc_add_libs suffix)
@@ -30,7 +31,7 @@ function(kc_add_libs suffix)
   add_library(kc_sim${suffix} STATIC ${KC_SIM_SOURCES})
   target_compile_options(kc_sim${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
   target_link_libraries(kc_sim${suffix} PUBLIC kc_model${suffix} PkgConfig::LIBCONFIG
-                        PkgConfig::JANSSON)
+                        PkgConfig::JANSSON PkgConfig::ODE)
 endfunction()
 
 kc_add_libs("")

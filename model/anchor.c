@@ -29,8 +29,9 @@ static void unit(double *a)
         a[i] /= n;
 }
 
-static void vertex(const kc_segment *s, int j, double rot, double z, double *v)
+void kc_segment_vertex(const kc_segment *s, int top, int j, double l, double v[3])
 {
+    double rot = top ? kc_alpha_at_length(s, l) : 0.0, z = top ? l : 0.0;
     double ang = 2.0 * M_PI * j / s->p.N + rot;
     v[0] = s->R * cos(ang);
     v[1] = s->R * sin(ang);
@@ -41,16 +42,15 @@ void kc_anchor_tip_at(const kc_segment *s, const kc_anchor_params *a, int k, dou
                       kc_anchor_tip *tip)
 {
     int N = s->p.N, j = a->count > 0 ? k * N / a->count : 0;
-    double alpha = kc_alpha_at_length(s, l);
     double E0[3], E1[3], A[3];
     if (a->top) { /* facet (B_j, T_j, T_j+1) */
-        vertex(s, j, alpha, l, E0);
-        vertex(s, j + 1, alpha, l, E1);
-        vertex(s, j, 0.0, 0.0, A);
+        kc_segment_vertex(s, 1, j, l, E0);
+        kc_segment_vertex(s, 1, j + 1, l, E1);
+        kc_segment_vertex(s, 0, j, l, A);
     } else { /* facet (B_j, B_j+1, T_j+1) */
-        vertex(s, j, 0.0, 0.0, E0);
-        vertex(s, j + 1, 0.0, 0.0, E1);
-        vertex(s, j + 1, alpha, l, A);
+        kc_segment_vertex(s, 0, j, l, E0);
+        kc_segment_vertex(s, 0, j + 1, l, E1);
+        kc_segment_vertex(s, 1, j + 1, l, A);
     }
     double e[3], M[3], MA[3], u[3], m[3];
     sub(E1, E0, e);
@@ -70,21 +70,29 @@ void kc_anchor_tip_at(const kc_segment *s, const kc_anchor_params *a, int k, dou
     for (int i = 0; i < 3; i++)
         sd[i] = cos(a->bend) * u[i] + sin(a->bend) * m[i];
     cross(e, sd, nd);
+    /* the foam's 4 edges along the hinge direction, each a pair of corners (+-W/2); the
+     * outermost corner sets the radius, the middle of its edge the tip's position (a
+     * corner alone would flip between the two ends of a nearly axial edge) */
     tip->radius = -1.0;
-    for (int c = 0; c < 8; c++) {
+    for (int c = 0; c < 4; c++) {
         double along = a->sheet_length + ((c & 1) ? a->foam_length : 0.0);
-        double across = ((c & 2) ? 0.5 : -0.5) * a->foam_width;
-        double normal = ((c & 4) ? 0.5 : -0.5) * a->foam_thick;
-        double p[3];
-        for (int i = 0; i < 3; i++)
-            p[i] = M[i] + along * sd[i] + across * e[i] + normal * nd[i];
-        double r = hypot(p[0], p[1]);
-        if (r > tip->radius) {
-            tip->radius = r;
-            tip->z = p[2];
-            tip->angle = atan2(p[1], p[0]);
+        double normal = ((c & 2) ? 0.5 : -0.5) * a->foam_thick, mid[3], rmax = 0.0;
+        for (int side = -1; side <= 1; side += 2) {
+            double p[3];
             for (int i = 0; i < 3; i++)
-                tip->pos[i] = p[i];
+                p[i] = M[i] + along * sd[i] + side * 0.5 * a->foam_width * e[i] + normal * nd[i];
+            rmax = fmax(rmax, hypot(p[0], p[1]));
+        }
+        for (int i = 0; i < 3; i++)
+            mid[i] = M[i] + along * sd[i] + normal * nd[i];
+        if (rmax > tip->radius) {
+            double rm = hypot(mid[0], mid[1]);
+            tip->radius = rmax;
+            tip->z = mid[2];
+            tip->angle = atan2(mid[1], mid[0]);
+            tip->pos[0] = mid[0] * rmax / rm;
+            tip->pos[1] = mid[1] * rmax / rm;
+            tip->pos[2] = mid[2];
         }
     }
 }

@@ -17,8 +17,9 @@
  *    (0.5 mm) is neglected. Foam and sheet are rigid here; the foam's compliance is the
  *    contact law of the pipe world.
  *  - The anchor radius R_a(l) is the largest distance from the axis over the foam's 8
- *    corners (distance from an axis is convex, so a corner is outermost); the tip is that
- *    corner (axial position z in mm, angular position in rad).
+ *    corners (distance from an axis is convex, so a corner is outermost). The tip, where
+ *    the foam meets the wall, is the middle of the foam edge (parallel to the hinge) that
+ *    holds that corner, at radius R_a: its axial position z (mm) and angle (rad).
  *  - A segment's anchors sit on the facets j = k N / count (k = 0 .. count-1) of one edge. */
 #ifndef KC_ANCHOR_H
 #define KC_ANCHOR_H
@@ -41,6 +42,10 @@ typedef struct {
     double angle;   /* rad, its angular position in the segment frame */
     double pos[3];  /* mm, the corner in the segment frame (x, y, z) */
 } kc_anchor_tip;
+
+/* Vertex j of the bottom (top = 0) or top (top = 1) polygon of segment s at length l (mm),
+ * in the segment frame. */
+void kc_segment_vertex(const kc_segment *s, int top, int j, double l, double v[3]);
 
 /* Tip of anchor k (0..count-1) of segment s at length l (mm). */
 void kc_anchor_tip_at(const kc_segment *s, const kc_anchor_params *a, int k, double l,

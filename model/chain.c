@@ -1287,7 +1287,9 @@ int kc_tracker_move(kc_tracker *t, double lt, kc_path *events)
     memset(&scratch, 0, sizeof scratch);
     kc_path *p = events ? events : &scratch;
     p->direction = d;
-    t->ev_valid = 0; /* the event search depends on the direction */
+    if (t->ev_dir != d)
+        t->ev_valid = 0; /* the event search depends on the direction */
+    t->ev_dir = d;
     int st = advance_to(t, p, d, lt);
     kc_path_free(&scratch);
     return st;

@@ -92,7 +92,7 @@ typedef struct {
     int stop[KC_CHAIN_MAX];
     int br[KC_CHAIN_MAX];
     int leader;
-    int ev_valid, ev, ev_who, ev_dirF;
+    int ev_valid, ev, ev_who, ev_dirF, ev_dir;
     double ev_s, ev_F;
 } kc_tracker;
 

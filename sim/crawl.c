@@ -1,6 +1,7 @@
 /* crawl: the command-line front end. A thin layer: scene -> model -> report. */
 #define _POSIX_C_SOURCE 200809L
 #include <jansson.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -8,6 +9,7 @@
 
 #include "model/cycle.h"
 #include "sim/report.h"
+#include "sim/run.h"
 #include "sim/scene.h"
 
 /* Exit statuses: the one place they are defined (README and --help quote this table). */
@@ -31,6 +33,12 @@ static void usage(FILE *f)
           "      document with --json. --csv writes the sampled paths (or, with\n"
           "      analysis = \"segment\", the energy/force curves of each segment);\n"
           "      --landscape writes E_t(l_t, l_I) for two segments.\n"
+          "  crawl run SCENE [--cycles N] [--set KEY=VALUE]... [--json] [--trace FILE]\n"
+          "            [--cycles-csv FILE]\n"
+          "      The robot crawling in the pipe for drive.cycles cycles: gait, speed and slip\n"
+          "      per anchor, beside the scene's measured values. --trace writes every time\n"
+          "      step, --cycles-csv one row per cycle. engine = \"ode\" (contacts and\n"
+          "      friction) or \"analytic\" (the ideal gait).\n"
           "  crawl schema [--markdown]\n"
           "      Every scene key with type, unit, default and allowed range.\n"
           "  crawl --help\n\n"
@@ -51,40 +59,52 @@ static double now_s(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
+/* Options of `path` and `run`; each command accepts the ones named in its `allowed`. */
 typedef struct {
-    const char *scene, *csv, *landscape;
+    const char *cmd, *scene, *csv, *landscape, *trace, *cycles_csv, *cycles;
     const char *sets[256];
     int n_sets, json;
-} path_args;
+} cmd_args;
 
-static int parse_path_args(int argc, char **argv, path_args *a)
+static int parse_args(const char *cmd, const char *allowed, int argc, char **argv, cmd_args *a)
 {
     memset(a, 0, sizeof *a);
+    a->cmd = cmd;
     for (int i = 0; i < argc; i++) {
         const char *s = argv[i];
-        int more = i + 1 < argc;
-        if (!strcmp(s, "--json")) {
+        int more = i + 1 < argc, known = s[0] == '-' && strstr(allowed, s) != NULL;
+        const char **value = NULL;
+        if (known && !strcmp(s, "--json")) {
             a->json = 1;
-        } else if (!strcmp(s, "--set") && more) {
+            continue;
+        }
+        if (known && !strcmp(s, "--set") && more) {
             if (a->n_sets == (int)(sizeof a->sets / sizeof a->sets[0])) {
                 fprintf(stderr, "crawl: too many --set options (at most 256)\n");
                 return -1;
             }
             a->sets[a->n_sets++] = argv[++i];
-        } else if (!strcmp(s, "--csv") && more) {
-            a->csv = argv[++i];
-        } else if (!strcmp(s, "--landscape") && more) {
-            a->landscape = argv[++i];
+            continue;
+        }
+        if (known && more)
+            value = !strcmp(s, "--csv")          ? &a->csv
+                    : !strcmp(s, "--landscape")  ? &a->landscape
+                    : !strcmp(s, "--trace")      ? &a->trace
+                    : !strcmp(s, "--cycles-csv") ? &a->cycles_csv
+                    : !strcmp(s, "--cycles")     ? &a->cycles
+                                                 : NULL;
+        if (value) {
+            *value = argv[++i];
         } else if (s[0] == '-' || a->scene) {
-            fprintf(stderr, "crawl path: unexpected argument '%s'%s\n", s,
-                    s[0] == '-' && !more ? " (missing value?)" : "");
+            fprintf(stderr, "crawl %s: unexpected argument '%s'%s\n", cmd, s,
+                    known && !more ? " (missing value)" : "");
             return -1;
         } else {
             a->scene = s;
         }
     }
     if (!a->scene) {
-        fprintf(stderr, "crawl path: missing SCENE\n");
+        fprintf(stderr, "crawl %s: missing SCENE\n", cmd);
         return -1;
     }
     return 0;
@@ -92,8 +112,8 @@ static int parse_path_args(int argc, char **argv, path_args *a)
 
 static int cmd_path(int argc, char **argv)
 {
-    path_args a;
-    if (parse_path_args(argc, argv, &a)) {
+    cmd_args a;
+    if (parse_args("path", "--json --set --csv --landscape", argc, argv, &a)) {
         usage(stderr);
         return EXIT_USAGE;
     }
@@ -120,7 +140,7 @@ static int cmd_path(int argc, char **argv)
     kc_path paths[2];
     kc_cycle cycle;
     memset(paths, 0, sizeof paths);
-    kc_report r = {&sc, seg, {NULL, NULL}, NULL, 0.0};
+    kc_report r = {&sc, seg, {NULL, NULL}, NULL, NULL, NULL, NULL, 0.0};
     int st = KC_OK, rc = EXIT_OK;
     if (want_path) {
         double t0 = now_s();
@@ -148,6 +168,25 @@ static int cmd_path(int argc, char **argv)
             rc = EXIT_SOLVER;
         }
     }
+    /* anchors: radii along the paths, bends designed for the cycle's cut-offs */
+    static kc_anchor_params anc[KC_CHAIN_MAX];
+    static double bend[KC_CHAIN_MAX], cutoff[KC_CHAIN_MAX];
+    int has[KC_CHAIN_MAX];
+    if (!rc && want_path && sc.n_anchors > 0) {
+        double cut[2] = {NAN, NAN};
+        if (r.cycle && cycle.cls == KC_CYCLE_VALID) {
+            cut[cycle.seg_I] = cycle.cutoff[0];
+            cut[cycle.seg_II] = cycle.cutoff[1];
+        }
+        if (kc_scene_anchors(&sc, seg, cut, anc, has, bend, cutoff, err, sizeof err)) {
+            fprintf(stderr, "crawl: %s\n", err);
+            rc = EXIT_USAGE;
+        } else {
+            r.anc = anc;
+            r.bend = bend;
+            r.cutoff = cutoff;
+        }
+    }
     if (!rc && a.csv &&
         (want_path ? kc_write_path_csv(&r, a.csv, err, sizeof err)
                    : kc_write_segment_csv(&r, a.csv, err, sizeof err))) {
@@ -173,6 +212,64 @@ static int cmd_path(int argc, char **argv)
     return rc;
 }
 
+static int cmd_run(int argc, char **argv)
+{
+    cmd_args a;
+    if (parse_args("run", "--json --set --cycles --trace --cycles-csv", argc, argv, &a)) {
+        usage(stderr);
+        return EXIT_USAGE;
+    }
+    char cyc[64];
+    if (a.cycles) { /* --cycles N is --set drive.cycles=N, validated by the schema */
+        snprintf(cyc, sizeof cyc, "drive.cycles=%s", a.cycles);
+        a.sets[a.n_sets++] = cyc;
+    }
+    static kc_scene sc;
+    char err[1024];
+    if (kc_scene_load(&sc, a.scene, a.sets, a.n_sets, err, sizeof err) != KC_OK) {
+        fprintf(stderr, "crawl: %s\n", err);
+        return EXIT_USAGE;
+    }
+    if (!strcmp(sc.engine, "ode") && isnan(sc.pipe_radius))
+        fprintf(stderr, "crawl: %s: no pipe.radius: nothing can touch, the analytic engine "
+                        "runs (ODE is not started)\n", sc.file);
+    kc_out trace;
+    if (a.trace && kc_out_open(&trace, a.trace, err, sizeof err)) {
+        fprintf(stderr, "crawl: %s\n", err);
+        return EXIT_SOLVER;
+    }
+    kc_run_result r;
+    int st = kc_run(&sc, a.trace ? trace.f : NULL, &r, err, sizeof err);
+    if (st) {
+        if (a.trace)
+            kc_out_abort(&trace);
+        fprintf(stderr, "crawl: %s\n", err);
+        kc_run_free(&r);
+        return st == KC_ESCENE ? EXIT_USAGE : EXIT_SOLVER;
+    }
+    int rc = EXIT_OK;
+    if (a.trace && kc_out_commit(&trace, err, sizeof err)) {
+        fprintf(stderr, "crawl: %s\n", err);
+        rc = EXIT_SOLVER;
+    }
+    if (!rc && a.cycles_csv && kc_write_cycles_csv(&sc, &r, a.cycles_csv, err, sizeof err)) {
+        fprintf(stderr, "crawl: %s\n", err);
+        rc = EXIT_SOLVER;
+    }
+    if (!rc) {
+        if (a.json) {
+            json_t *doc = kc_run_json(&sc, &r);
+            json_dumpf(doc, stdout, JSON_INDENT(2) | JSON_REAL_PRECISION(15));
+            fputc('\n', stdout);
+            json_decref(doc);
+        } else {
+            kc_run_text(&sc, &r, stdout);
+        }
+    }
+    kc_run_free(&r);
+    return rc;
+}
+
 static int run(int argc, char **argv)
 {
     if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") ||
@@ -186,6 +283,8 @@ static int run(int argc, char **argv)
     }
     if (!strcmp(argv[1], "path"))
         return cmd_path(argc - 2, argv + 2);
+    if (!strcmp(argv[1], "run"))
+        return cmd_run(argc - 2, argv + 2);
     if (!strcmp(argv[1], "schema")) {
         int md = argc > 2 && !strcmp(argv[2], "--markdown");
         if (argc > 2 + md) {

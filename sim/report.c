@@ -7,6 +7,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <gsl/gsl_math.h>
 
 /* ---------------------------------------------------------------- atomic files */
 
@@ -69,6 +70,14 @@ static json_t *lengths(const double *l, int n)
     for (int i = 0; i < n; i++)
         json_array_append_new(a, num(l[i]));
     return a;
+}
+
+/* Anchor radius of segment i at length l (mm), or null without anchors. */
+static json_t *anchor_radius(const kc_report *r, int i, double l)
+{
+    if (!r->anc || r->anc[i].count <= 0)
+        return json_null();
+    return num(kc_anchor_radius(&r->seg[i], &r->anc[i], l));
 }
 
 static const char *role(const kc_report *r, int i)
@@ -142,6 +151,10 @@ static json_t *cycle_json(const kc_report *r)
             v = json_object();
             json_object_set_new(v, "lt", num(p->lt));
             json_object_set_new(v, "lengths", lengths(p->l, n));
+            json_t *ra = json_array();
+            for (int i = 0; i < n; i++)
+                json_array_append_new(ra, anchor_radius(r, i, p->l[i]));
+            json_object_set_new(v, "anchor_radius", ra);
         }
         json_object_set_new(pts, kc_point_names[k], v);
     }
@@ -202,6 +215,20 @@ json_t *kc_report_json(const kc_report *r)
     }
     if (r->cycle)
         json_object_set_new(root, "cycle", cycle_json(r));
+    if (r->anc) {
+        json_t *anc = json_array();
+        for (int i = 0; i < n; i++)
+            if (r->anc[i].count > 0)
+                json_array_append_new(
+                    anc, json_pack("{s:i, s:i, s:s, s:o, s:o, s:o}", "segment", i, "count",
+                                   r->anc[i].count, "edge", r->anc[i].top ? "top" : "bottom",
+                                   "bend", num(r->bend[i]), "cutoff", num(r->cutoff[i]),
+                                   "radius_at_cutoff",
+                                   isnan(r->cutoff[i])
+                                       ? json_null()
+                                       : num(kc_anchor_radius(&r->seg[i], &r->anc[i], r->cutoff[i]))));
+        json_object_set_new(root, "anchors", anc);
+    }
     json_object_set_new(root, "timing", json_pack("{s:o}", "solve_s", num(r->solve_s)));
     return root;
 }
@@ -296,6 +323,9 @@ int kc_write_path_csv(const kc_report *r, const char *file, char *err, size_t er
     fprintf(o.f, "direction,lt_mm");
     for (int i = 0; i < n; i++)
         fprintf(o.f, ",l%d_mm", i);
+    for (int i = 0; i < n && r->anc; i++)
+        if (r->anc[i].count > 0)
+            fprintf(o.f, ",ra%d_mm", i);
     fprintf(o.f, ",energy_Nmm,force_N,stable,jump_start\n");
     for (int d = 0; d < 2; d++) {
         const kc_path *p = r->path[d];
@@ -304,6 +334,9 @@ int kc_write_path_csv(const kc_report *r, const char *file, char *err, size_t er
             fprintf(o.f, "%s,%.12g", p->direction > 0 ? "stretch" : "compress", s->lt);
             for (int i = 0; i < n; i++)
                 fprintf(o.f, ",%.12g", s->l[i]);
+            for (int i = 0; i < n && r->anc; i++)
+                if (r->anc[i].count > 0)
+                    fprintf(o.f, ",%.12g", kc_anchor_radius(&r->seg[i], &r->anc[i], s->l[i]));
             fprintf(o.f, ",%.12g,%.12g,%d,%d\n", s->E, s->F, s->stable, s->jump_start);
         }
     }
@@ -360,6 +393,151 @@ int kc_write_landscape_csv(const kc_report *r, const kc_chain *c, const char *fi
                 continue; /* infeasible: outside the stops of segment II */
             fprintf(o.f, "%.10g,%.10g,%.10g,%.12g\n", lt, l[I], l[II], kc_chain_energy(c, l));
         }
+    }
+    return kc_out_commit(&o, err, errlen);
+}
+
+/* ---------------------------------------------------------------- crawl run */
+
+static double rel_error(double sim, double meas)
+{
+    return (sim - meas) / meas;
+}
+
+static const char *engine_name(const kc_run_result *r)
+{
+    return r->ode ? "ode" : "analytic";
+}
+
+json_t *kc_run_json(const kc_scene *sc, const kc_run_result *r)
+{
+    int n = sc->n_segments, nc = r->n_cycles;
+    json_t *root = json_object(), *per = json_array(), *cyc = json_array(), *slip = json_array();
+    json_object_set_new(root, "scene", json_string(sc->file));
+    json_object_set_new(root, "engine", json_string(engine_name(r)));
+    json_object_set_new(root, "dynamics", json_string(sc->dynamics));
+    json_object_set_new(root, "units", json_pack("{s:s, s:s, s:s, s:s}", "length", "mm", "time",
+                                                 "s", "force", "N", "angle", "rad"));
+    json_object_set_new(root, "cycles", json_integer(nc));
+    json_object_set_new(root, "cycle_time", num(r->cycle_time));
+    for (int k = 0; k < nc; k++) {
+        const kc_cycle_stats *c = &r->cycle[k];
+        json_array_append_new(per, num(c->gait));
+        json_t *hold = json_array(), *sa = json_array(), *sci = json_array();
+        for (int p = 0; p < 4; p++)
+            json_array_append_new(hold, c->holder[p] < 0 ? json_null() : json_integer(c->holder[p]));
+        for (int g = 0; g < n; g++) {
+            json_array_append_new(sa, num(c->slip_axial[g]));
+            json_array_append_new(sci, num(c->slip_circ[g]));
+        }
+        json_array_append_new(cyc, json_pack("{s:i, s:o, s:o, s:o, s:o, s:o, s:o, s:o}", "cycle", k,
+                                             "time", num(c->time), "gait", num(c->gait), "tail",
+                                             num(c->tail), "backward_phase_IV", num(c->backward),
+                                             "slip_axial", sa, "slip_circ", sci, "holder", hold));
+    }
+    json_object_set_new(root, "gait", json_pack("{s:o, s:o, s:o}", "mean", num(r->gait_mean), "sd",
+                                                 num(r->gait_sd), "per_cycle", per));
+    json_object_set_new(root, "gait_ideal", num(r->gait_ideal));
+    json_object_set_new(root, "speed", num(r->speed));
+    for (int g = 0; g < n; g++)
+        if (r->has_anchors[g])
+            json_array_append_new(slip, json_pack("{s:i, s:o, s:o}", "segment", g, "axial",
+                                                  num(r->slip_axial[g]), "circumferential",
+                                                  num(r->slip_circ[g])));
+    json_object_set_new(root, "slip", slip);
+    json_object_set_new(root, "per_cycle", cyc);
+    json_t *anc = json_array();
+    for (int g = 0; g < n; g++)
+        if (r->has_anchors[g])
+            json_array_append_new(anc, json_pack("{s:i, s:o, s:o}", "segment", g, "bend",
+                                                 num(r->bend[g]), "cutoff", num(r->cutoff[g])));
+    json_object_set_new(root, "anchors", anc);
+    json_object_set_new(root, "drive", json_pack("{s:o, s:o, s:o, s:o}", "lt_min", num(r->lt_min),
+                                                 "lt_max", num(r->lt_max), "cycle_time",
+                                                 num(sc->drive_cycle_time), "snap_time",
+                                                 num(sc->drive_snap_time)));
+    int has_meas = !isnan(sc->measured_gait) || !isnan(sc->measured_speed) ||
+                   !isnan(sc->measured_cycle_time);
+    if (has_meas) {
+        json_object_set_new(root, "measured",
+                            json_pack("{s:o, s:o, s:o}", "gait", num(sc->measured_gait), "speed",
+                                      num(sc->measured_speed), "cycle_time",
+                                      num(sc->measured_cycle_time)));
+        json_object_set_new(
+            root, "error",
+            json_pack("{s:o, s:o, s:o}", "gait", num(rel_error(r->gait_mean, sc->measured_gait)),
+                      "speed", num(rel_error(r->speed, sc->measured_speed)), "cycle_time",
+                      num(rel_error(r->cycle_time, sc->measured_cycle_time))));
+    }
+    json_t *stages = json_array();
+    json_array_append_new(stages, json_pack("{s:s, s:o}", "name", "path", "seconds", num(r->t_path)));
+    json_array_append_new(stages,
+                          json_pack("{s:s, s:o}", "name", "anchor_design", "seconds", num(r->t_design)));
+    json_array_append_new(stages, json_pack("{s:s, s:o}", "name", "analytic", "seconds", num(r->t_ideal)));
+    if (r->ode)
+        json_array_append_new(stages, json_pack("{s:s, s:o}", "name", "ode", "seconds", num(r->t_ode)));
+    json_object_set_new(root, "stages", stages);
+    json_object_set_new(root, "steps", json_integer(r->steps));
+    return root;
+}
+
+static void text_row(FILE *f, const char *name, double sim, double meas)
+{
+    if (isnan(meas))
+        fprintf(f, "  %-16s %12.4f %12s %9s\n", name, sim, "-", "-");
+    else
+        fprintf(f, "  %-16s %12.4f %12.4f %+8.1f%%\n", name, sim, meas,
+                100.0 * rel_error(sim, meas));
+}
+
+void kc_run_text(const kc_scene *sc, const kc_run_result *r, FILE *f)
+{
+    fprintf(f, "kresling-crawl run: %s, engine %s (%s), %d cycles\n", sc->file, engine_name(r),
+            sc->dynamics, r->n_cycles);
+    fprintf(f, "drive: l_t %.4f .. %.4f mm, %.4g s per cycle + snaps of %.4g s\n", r->lt_min,
+            r->lt_max, sc->drive_cycle_time, sc->drive_snap_time);
+    for (int g = 0; g < sc->n_segments; g++)
+        if (r->has_anchors[g])
+            fprintf(f, "anchors on segment %d: bend %.4f deg%s%.6g%s\n", g, r->bend[g] * 180.0 / M_PI,
+                    isnan(r->cutoff[g]) ? " (given)" : " (designed for cut-off ",
+                    isnan(r->cutoff[g]) ? 0.0 : r->cutoff[g], isnan(r->cutoff[g]) ? "" : " mm)");
+    fprintf(f, "\n  %-16s %12s %12s %9s\n", "", "simulated", "measured", "error");
+    text_row(f, "gait (mm)", r->gait_mean, sc->measured_gait);
+    text_row(f, "speed (mm/s)", r->speed, sc->measured_speed);
+    text_row(f, "cycle time (s)", r->cycle_time, sc->measured_cycle_time);
+    fprintf(f, "  gait sd %.4f mm; ideal gait (analytic engine) %.4f mm\n", r->gait_sd,
+            r->gait_ideal);
+    for (int g = 0; g < sc->n_segments; g++)
+        if (r->has_anchors[g])
+            fprintf(f, "  slip per cycle, segment %d anchors: %.4f mm along, %.4f mm around\n", g,
+                    r->slip_axial[g], r->slip_circ[g]);
+    fprintf(f, "  stages: path %.4f s, anchor design %.4f s, analytic %.4f s", r->t_path,
+            r->t_design, r->t_ideal);
+    if (r->ode)
+        fprintf(f, ", ode %.4f s", r->t_ode);
+    fprintf(f, " (%ld steps)\n", r->steps);
+}
+
+int kc_write_cycles_csv(const kc_scene *sc, const kc_run_result *r, const char *file, char *err,
+                        size_t errlen)
+{
+    kc_out o;
+    int st = kc_out_open(&o, file, err, errlen);
+    if (st)
+        return st;
+    int n = sc->n_segments;
+    fprintf(o.f, "cycle,time_s,gait_mm,tail_mm,backward_IV_mm");
+    for (int g = 0; g < n; g++)
+        fprintf(o.f, ",slip_axial%d_mm,slip_circ%d_mm", g, g);
+    fprintf(o.f, ",holder_I,holder_II,holder_III,holder_IV\n");
+    for (int k = 0; k < r->n_cycles; k++) {
+        const kc_cycle_stats *c = &r->cycle[k];
+        fprintf(o.f, "%d,%.9g,%.9g,%.9g,%.9g", k, c->time, c->gait, c->tail, c->backward);
+        for (int g = 0; g < n; g++)
+            fprintf(o.f, ",%.9g,%.9g", c->slip_axial[g], c->slip_circ[g]);
+        for (int p = 0; p < 4; p++)
+            fprintf(o.f, ",%d", c->holder[p]);
+        fprintf(o.f, "\n");
     }
     return kc_out_commit(&o, err, errlen);
 }

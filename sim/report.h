@@ -9,6 +9,7 @@
 #include <jansson.h>
 #include <stdio.h>
 
+#include "model/anchor.h"
 #include "model/cycle.h"
 #include "sim/scene.h"
 
@@ -17,6 +18,8 @@ typedef struct {
     const kc_segment *seg;    /* scene->n_segments initialised segments */
     const kc_path *path[2];   /* stretch, compress; NULL for analysis = "segment" */
     const kc_cycle *cycle;    /* two segments only, else NULL */
+    const kc_anchor_params *anc; /* per segment (count 0: none), or NULL */
+    const double *bend, *cutoff; /* per segment: rad, mm (NAN: bend given) */
     double solve_s;           /* wall time of the path solution, s */
 } kc_report;
 
@@ -30,6 +33,13 @@ int kc_write_segment_csv(const kc_report *r, const char *file, char *err, size_t
 /* Write E_t(l_t, l_I) on the scene's landscape grid (two segments only). */
 int kc_write_landscape_csv(const kc_report *r, const kc_chain *c, const char *file, char *err,
                            size_t errlen);
+
+/* Outputs of `crawl run`: JSON document, readable summary, per-cycle CSV. */
+#include "sim/run.h"
+json_t *kc_run_json(const kc_scene *sc, const kc_run_result *r);
+void kc_run_text(const kc_scene *sc, const kc_run_result *r, FILE *f);
+int kc_write_cycles_csv(const kc_scene *sc, const kc_run_result *r, const char *file, char *err,
+                        size_t errlen);
 
 /* Atomic output: open a temporary file beside `file`; commit renames it into place, abort
  * removes it. */

@@ -543,6 +543,81 @@ static int check_segments(const load_ctx *c, config_t *cfg)
     return KC_OK;
 }
 
+/* ---- cross-key checks of the crawl keys ---- */
+
+static int check_crawl(const load_ctx *c, config_t *cfg)
+{
+    const kc_scene *sc = c->sc;
+    config_setting_t *list = config_lookup(cfg, "anchors");
+    char key[KEY_MAX], allowed[TEXT_MAX];
+    for (int i = 0; i < sc->n_anchors; i++) {
+        const kc_scene_anchor *a = &sc->anchors[i];
+        config_setting_t *el = config_setting_get_elem(list, (unsigned)i);
+        if (a->segment >= sc->n_segments) {
+            snprintf(key, sizeof key, "anchors.%d.segment", i);
+            snprintf(allowed, sizeof allowed, "0..%d, a segment of the scene", sc->n_segments - 1);
+            return fail_at(c, config_setting_get_member(el, "segment"), key, allowed,
+                           "%d is not a segment", a->segment);
+        }
+        int N = sc->segments[a->segment].N;
+        if (a->count > N) {
+            snprintf(key, sizeof key, "anchors.%d.count", i);
+            snprintf(allowed, sizeof allowed, "1..%d, one anchor per facet at most", N);
+            return fail_at(c, config_setting_get_member(el, "count"), key, allowed,
+                           "%d is more than the segment's %d facets", a->count, N);
+        }
+        for (int j = 0; j < i; j++)
+            if (sc->anchors[j].segment == a->segment) {
+                snprintf(key, sizeof key, "anchors.%d.segment", i);
+                return fail_at(c, config_setting_get_member(el, "segment"), key,
+                               "one group per segment", "segment %d already has anchors.%d",
+                               a->segment, j);
+            }
+    }
+    /* the pipe must hold the retracted robot: its end polygons at least */
+    for (int i = 0; i < sc->n_segments && !isnan(sc->pipe_radius); i++) {
+        kc_segment seg;
+        const char *bad;
+        kc_segment_init(&seg, &sc->segments[i], 0, &bad); /* valid: checked above */
+        double R = seg.R;
+        if (!(sc->pipe_radius > R)) {
+            snprintf(allowed, sizeof allowed, "> %.6g mm, the end-polygon radius of segment %d",
+                     R, i);
+            return fail_at(c, config_lookup(cfg, "pipe.radius"), "pipe.radius", allowed,
+                           "%.15g is narrower than the retracted robot", sc->pipe_radius);
+        }
+    }
+    if (sc->drive_dt > sc->drive_snap_time) {
+        snprintf(allowed, sizeof allowed, "<= drive.snap_time = %.6g s", sc->drive_snap_time);
+        return fail_at(c, config_lookup(cfg, "drive.dt"), "drive.dt", allowed,
+                       "%.15g is longer than a jump", sc->drive_dt);
+    }
+    if (!isnan(sc->drive_lt_min) && !isnan(sc->drive_lt_max) &&
+        !(sc->drive_lt_min < sc->drive_lt_max)) {
+        snprintf(allowed, sizeof allowed, "< drive.lt_max = %.6g mm", sc->drive_lt_max);
+        return fail_at(c, config_lookup(cfg, "drive.lt_min"), "drive.lt_min", allowed,
+                       "%.15g is not below drive.lt_max", sc->drive_lt_min);
+    }
+    return KC_OK;
+}
+
+int kc_scene_key_line(const kc_scene *sc, const char *key, char *loc, size_t n)
+{
+    config_t cfg;
+    config_init(&cfg);
+    int line = 0;
+    if (config_read_file(&cfg, sc->file) == CONFIG_TRUE) {
+        config_setting_t *s = config_lookup(&cfg, key);
+        line = s ? (int)config_setting_source_line(s) : 0;
+    }
+    config_destroy(&cfg);
+    if (line > 0)
+        snprintf(loc, n, "%s:%d", sc->file, line);
+    else
+        snprintf(loc, n, "%s", sc->file);
+    return line;
+}
+
 /* ---- loading ---- */
 
 static int read_file(const load_ctx *c, config_t *cfg)
@@ -597,6 +672,8 @@ static int load(const load_ctx *c, config_t *cfg, const char *const *sets, int n
         rc = check_required(c, config_root_setting(cfg), "", "");
     if (rc == KC_OK)
         rc = check_segments(c, cfg);
+    if (rc == KC_OK)
+        rc = check_crawl(c, cfg);
     return rc;
 }
 

@@ -74,6 +74,11 @@ typedef struct {
 int kc_scene_load(kc_scene *sc, const char *file, const char *const *sets, int n_sets,
                   char *err, size_t errlen);
 
+/* "FILE:LINE" of KEY (a dotted path as in libconfig, e.g. "drive.lt_min"), or "FILE" when
+ * the key is not in the file (a default, or a --set): for errors found after loading.
+ * Returns the line, 0 if unknown. */
+int kc_scene_key_line(const kc_scene *sc, const char *key, char *loc, size_t n);
+
 /* Schema documentation generated from the one table: plain text for --help, and the
  * Markdown table that README.md embeds. */
 void kc_schema_print_text(FILE *f);

@@ -5,28 +5,35 @@
  * everything is SI (m, kg, s, N); the conversion happens here, once.
  *
  * The pipe: axis = world x axis, inner radius pipe_radius, static, an exact ODE user geom
- * class (no facets). The robot: one dynamic ODE body (origin = the robot's centre of mass, on
- * the pipe axis) held by a piston joint to the static world, so its rigid motion is free only
- * along x and about x. Its internal shape is imposed kinematically by the caller, who sets
- * each anchor tip's position and velocity relative to the robot frame before every step
- * (robot frame = body frame: x along the pipe axis, origin at the centre of mass).
+ * class (no facets), collided directly with each tip (no ODE space). The robot: one dynamic
+ * ODE body (origin = the robot's centre of mass, on the pipe axis) held by a piston joint to
+ * the static world, so its rigid motion is free only along x and about x. Its internal shape
+ * is imposed kinematically by the caller, who sets each anchor tip's position and velocity
+ * relative to the robot frame before every step (robot frame = body frame: x along the pipe
+ * axis, origin at the centre of mass).
  *
  * A tip is a sphere of radius KC_WORLD_TIP_RADIUS attached to the body, its outermost point at
  * the caller's position, so that its interference with the wall is depth = rho - R exactly
  * (rho = the tip's distance from the axis). Each touching tip gives one contact per step:
- *  - normal: a spring-damper, normal force = foam_k * depth at rest (+ foam_c * rate);
- *  - friction: Coulomb, proportional to the normal force, rigid while sticking (no creep);
- *    the friction law is a PYRAMID, not a cone: the axial and the circumferential friction
- *    are bounded separately, |f_axial| <= mu fn and |f_circ| <= mu fn, so a load at 45
- *    degrees between them holds up to sqrt(2) mu fn;
+ *  - normal: a spring-damper, normal force = foam_k * depth at rest; a tip moving outwards
+ *    (relative to the robot) at radial speed u gets foam_k (depth + dt u) + foam_c u, >= 0
+ *    (implicit in the step: depth is taken at the start of the step);
+ *  - friction: Coulomb, proportional to the normal force, rigid while sticking up to a
+ *    deliberate creep of 1e-9 mm/s per N of friction (needed to keep ODE's solver regular
+ *    when several tips stick; see world.c); the friction law is a PYRAMID, not a cone: the
+ *    axial and the circumferential friction are bounded separately, |f_axial| <= mu fn and
+ *    |f_circ| <= mu fn, so a load at 45 degrees between them holds up to sqrt(2) mu fn;
  *  - the tip's velocity relative to the robot is given to ODE as surface motion, so a
  *    sticking tip stays fixed in the world while the shape changes and moves the robot.
  * Gravity is a force m g on the body; its component along x drives the robot, the lateral
  * components are carried by the piston joint.
  *
- * Modes: quasi-static (the default, quasi_static != 0): the body's velocity is set to zero
- * before every step, so no momentum is carried from step to step. Dynamic: velocities are
- * kept.
+ * Modes: quasi-static (quasi_static != 0; the scene default): the body's velocity is set to
+ * zero before every step, so no momentum is carried from step to step. Note the price: the
+ * robot restarts from rest every step, so moving it at speed v takes a force m v / dt each
+ * step (an artificial drag m / dt: 0.035 N per mm/s for 70 g at dt = 2 ms) that the holding
+ * tips must supply on top of the other loads. Dynamic (quasi_static = 0): velocities are
+ * kept; inertia is the real m a.
  *
  * ODE is initialised by the first kc_world_create and closed by the last kc_world_destroy
  * (reference counted; not thread-safe: create, step and destroy worlds from one thread).
@@ -35,6 +42,13 @@
 #define KC_WORLD_H
 
 #define KC_WORLD_TIP_RADIUS 1.0 /* mm, radius of the sphere modelling a foam tip */
+/* Quasi-static mode: while a tip touches, the body's inertia is scaled by this factor, so
+ * that re-accelerating the robot from rest at every step (no momentum is carried) costs a
+ * negligible force (KC_WORLD_QS_INERTIA m v / dt) and inertia never decides the gait; gravity
+ * keeps the real mass. The constraint regularisation (world CFM, friction slip) is scaled
+ * with it; normal forces then match stiffness x interference to about 5e-6. With no tip
+ * touching, the real inertia moves the robot (on an incline it falls). */
+#define KC_WORLD_QS_INERTIA 1e-3
 
 typedef struct {
     double pipe_radius;   /* mm, inner radius of the pipe, > KC_WORLD_TIP_RADIUS */
@@ -81,7 +95,8 @@ void kc_world_set_tip(kc_world *w, int k, const double pos_robot[3], const doubl
 /* An external axial force (N, along +x, at the centre of mass) and torque (N mm, about +x),
  * applied during the next step only; for tests and drives. Non-finite: next step KC_EDOM. */
 void kc_world_set_external(kc_world *w, double force_x, double torque_x);
-/* Advance by dt. KC_OK; KC_EDOM if a tip or external input was invalid (nothing is stepped);
+/* Advance by dt. KC_OK; KC_EDOM if w is NULL or a tip or external input was invalid since
+ * the last step (reported once; nothing is stepped, the invalid input is not stored);
  * KC_ENOMEM if ODE's step failed (dWorldStep reports only failure to get working memory). */
 int kc_world_step(kc_world *w);
 

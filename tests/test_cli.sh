@@ -122,7 +122,7 @@ csv_ok() {
 run path "$PROTO" --json --csv "$T/path.csv" --landscape "$T/land.csv"
 check "--csv --landscape exit 0" is "$rc" 0
 check "path CSV exists" [ -s "$T/path.csv" ]
-check "path CSV header" grep -q '^direction,lt_mm,l0_mm,l1_mm,energy_Nmm,force_N,stable' \
+check "path CSV header" grep -q '^direction,lt_mm,l0_mm,l1_mm,ra0_mm,ra1_mm,energy_Nmm,force_N,stable' \
     <(head -1 "$T/path.csv")
 check "path CSV rows consistent" csv_ok "$T/path.csv"
 check "path CSV has one row per sample" is "$(($(wc -l <"$T/path.csv") - 1))" \

@@ -164,12 +164,16 @@ static void test_closed_bounds_accepted(void)
             continue;
         for (int b = 0; b < 2; b++) {
             char set[128];
-            const char *sets[1] = {set};
+            /* keys checked against each other: give the partner its most lenient value */
+            const char *sets[2] = {set, strcmp(e->key, "drive.snap_time") ? "drive.snap_time=100"
+                                                                          : "drive.dt=1e-6"};
             kc_scene sc;
             if (open[b])
                 continue;
             snprintf(set, sizeof set, "%s=%.17g", e->key, bound[b]);
-            if (load_ok(&sc, PROTO, sets, 1))
+            if (!strcmp(e->key, "pipe.radius") && b == 0)
+                continue; /* narrower than any robot: rejected by the cross-key check */
+            if (load_ok(&sc, PROTO, sets, 2))
                 CHECK_NEAR(kc_schema_get_num(e, &sc), bound[b], 0);
         }
     }

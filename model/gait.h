@@ -1,0 +1,43 @@
+/* Robot shape and the ideal (kinematic) gait: pure geometry, no contact mechanics.
+ *
+ * The robot: end plates (tail, head) joined by the chain, tail -> segment 0 -> ... -> head.
+ * Robot frame: x along the pipe axis pointing from tail to head, origin at the centre of mass;
+ * all the mass is in the end plates (tail_fraction of it in the tail). Segment i's bottom
+ * polygon sits at x = x_tail + sum_{j<i} l_j, rotated by the accumulated twist
+ * sum_{j<i} alpha_j (alpha from model/kresling.h); anchors as in model/anchor.h. */
+#ifndef KC_GAIT_H
+#define KC_GAIT_H
+
+#include "model/anchor.h"
+#include "model/chain.h"
+
+#define KC_MAX_TIPS 64
+
+typedef struct {
+    int n;                     /* segments */
+    const kc_segment *seg;     /* n segments */
+    kc_anchor_params anc[KC_CHAIN_MAX]; /* per segment (count 0: no anchors) */
+    double tail_fraction;      /* -, mass share of the tail plate */
+} kc_robot;
+
+typedef struct {
+    int n_tips;
+    int group[KC_MAX_TIPS];    /* segment index of each tip */
+    double x[KC_MAX_TIPS];     /* mm, axial position in the robot frame */
+    double angle[KC_MAX_TIPS]; /* rad, angular position in the robot frame, in (-pi, pi] */
+    double radius[KC_MAX_TIPS];/* mm, distance of the outermost foam point from the axis */
+    double x_tail, x_head;     /* mm, end plates in the robot frame */
+} kc_shape;
+
+/* The shape at segment lengths l[0..n) (mm). */
+void kc_robot_shape(const kc_robot *r, const double *l, kc_shape *s);
+
+/* Ideal gait update (engine "analytic"). Given the rigid pose (x_com mm, theta rad) at the
+ * previous shape, return the pose at the new shape: the tips of the strongest touching
+ * group (largest mu * stiffness * total interference; a tip touches when its radius exceeds
+ * pipe_radius) keep their world position, or, when no tip touches, the centre of mass and
+ * the rotation stay put. *holder gets the holding segment, or -1. */
+void kc_ideal_step(const kc_shape *prev, const kc_shape *next, double pipe_radius,
+                   double *x_com, double *theta, int *holder);
+
+#endif

@@ -1,0 +1,65 @@
+/* `crawl run`: the robot crawling in the pipe, cycle by cycle.
+ *
+ * The drive moves l_t as a triangle wave lt_min -> lt_max -> lt_min, one cycle per
+ * drive.cycle_time; the segment lengths follow the hysteretic equilibrium path (the branch
+ * depends on the history); a jump takes drive.snap_time, during which l_t is held and the
+ * lengths move linearly from the branch's end to the landing state (the drive clock waits,
+ * so a cycle lasts cycle_time plus its snaps). Two engines move the robot's rigid pose:
+ * "analytic" (the ideal gait of model/gait.h, no ODE) and "ode" (contacts and friction in
+ * the pipe world of sim/world.h). Phases: I stretch, II stretch jump, III compress,
+ * IV compress jump. Units: mm, s, N. */
+#ifndef KC_RUN_H
+#define KC_RUN_H
+
+#include <stdio.h>
+
+#include "model/chain.h"
+#include "sim/scene.h"
+
+#define KC_RUN_MAX_CYCLES 100000
+
+typedef struct {
+    double time;                      /* s, duration of the cycle (snaps included) */
+    double gait;                      /* mm, head advance over the cycle */
+    double tail;                      /* mm, tail advance over the cycle */
+    double backward;                  /* mm, backward head motion during phase IV (>= 0) */
+    double slip_axial[KC_CHAIN_MAX];  /* mm, sliding distance along the pipe, per segment */
+    double slip_circ[KC_CHAIN_MAX];   /* mm, sliding distance around the pipe, per segment */
+    int holder[4];                    /* segment whose anchors held most of phase I..IV, -1 */
+} kc_cycle_stats;
+
+typedef struct {
+    int ode;                          /* 1: engine "ode" ran */
+    int n_cycles;
+    kc_cycle_stats *cycle;            /* n_cycles entries (malloc'd; kc_run_free) */
+    double gait_mean, gait_sd;        /* mm */
+    double gait_ideal;                /* mm, mean gait of the analytic engine */
+    double speed;                     /* mm/s, head advance / time over all cycles */
+    double cycle_time;                /* s, mean simulated cycle duration */
+    double slip_axial[KC_CHAIN_MAX];  /* mm per cycle, mean, per segment */
+    double slip_circ[KC_CHAIN_MAX];   /* mm per cycle */
+    int has_anchors[KC_CHAIN_MAX];
+    double bend[KC_CHAIN_MAX];        /* rad, anchor bend angle in use */
+    double cutoff[KC_CHAIN_MAX];      /* mm, cut-off the bend was designed for (NAN: given) */
+    double lt_min, lt_max;            /* mm, drive range */
+    double t_path, t_design, t_ideal, t_ode; /* s, wall time of the stages */
+    long steps;                       /* time steps of the engine that ran */
+} kc_run_result;
+
+/* The scene's anchors per segment (count 0: none): bend angles as given, or designed so the
+ * foam just touches the pipe at the cut-off (anchors.*.cutoff, else cut[segment], the
+ * cycle's cut-offs in chain order, NAN or cut = NULL when there are none). has[], bend[]
+ * (rad) and cutoff[] (mm, NAN when the bend was given) per segment. KC_ESCENE with a message
+ * naming file, line and key when a bend cannot be designed. */
+#include "model/anchor.h"
+int kc_scene_anchors(const kc_scene *sc, const kc_segment *seg, const double cut[2],
+                     kc_anchor_params anc[KC_CHAIN_MAX], int has[KC_CHAIN_MAX],
+                     double bend[KC_CHAIN_MAX], double cutoff[KC_CHAIN_MAX], char *err, size_t n);
+
+/* Run the scene. trace: NULL, or a stream for the per-step CSV of the selected engine.
+ * Returns KC_OK, or KC_ESCENE / a solver status with a one-line message in err naming the
+ * file, line and key where the input is at fault. */
+int kc_run(const kc_scene *sc, FILE *trace, kc_run_result *r, char *err, size_t errlen);
+void kc_run_free(kc_run_result *r);
+
+#endif

@@ -1,0 +1,157 @@
+/* The crawl: engines against each other and against physical identities. Lengths in mm,
+ * time in s. */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "sim/run.h"
+#include "sim/world.h"
+#include "tests/check.h"
+
+#define PROTO "scenes/prototype.cfg"
+
+static int run(const char *const *sets, int n, FILE *trace, kc_run_result *r)
+{
+    kc_scene sc;
+    char err[1024];
+    int st = kc_scene_load(&sc, PROTO, sets, n, err, sizeof err);
+    if (!st)
+        st = kc_run(&sc, trace, r, err, sizeof err);
+    if (st)
+        fprintf(stderr, "  run failed: %s\n", err);
+    return st;
+}
+
+/* The analytic engine never starts ODE, and neither does a scene without a pipe. */
+static void test_no_ode(void)
+{
+    long before = kc_world_init_count();
+    const char *a[] = {"engine=analytic", "drive.cycles=1"};
+    kc_run_result r;
+    CHECK(run(a, 2, NULL, &r) == KC_OK);
+    CHECK(!r.ode && r.gait_mean > 1.0);
+    kc_run_free(&r);
+    const char *b[] = {"engine=ode", "drive.cycles=1", "anchors.0.bend=30", "anchors.1.bend=50"};
+    kc_scene sc;
+    char err[512];
+    CHECK(kc_scene_load(&sc, PROTO, b, 4, err, sizeof err) == KC_OK);
+    sc.pipe_radius = NAN; /* no pipe */
+    CHECK(kc_run(&sc, NULL, &r, err, sizeof err) == KC_OK);
+    CHECK(!r.ode && r.gait_mean == 0.0);
+    kc_run_free(&r);
+    CHECK(kc_world_init_count() == before);
+}
+
+/* With no contact the centre of mass stays put while the shape changes (both engines):
+ * read back from the trace, x_com = tail + (1 - tail_fraction) l_t. */
+static void check_com_still(const char *engine)
+{
+    char eng[32];
+    snprintf(eng, sizeof eng, "engine=%s", engine);
+    const char *s[] = {eng, "drive.cycles=1", "anchors.0.bend=80", "anchors.1.bend=80",
+                       "robot.tail_fraction=0.3", "gravity=0"};
+    FILE *f = tmpfile();
+    kc_run_result r;
+    CHECK(run(s, 6, f, &r) == KC_OK);
+    rewind(f);
+    char line[4096];
+    double com0 = NAN, dev = 0.0, lt_span = 0.0, lt0 = NAN;
+    int rows = 0, touching = 0;
+    if (fgets(line, sizeof line, f)) {
+        while (fgets(line, sizeof line, f)) {
+            double t, lt, l0, l1, ra0, ra1, tail, head;
+            char ph[8];
+            int c0 = 0, c1 = 0;
+            if (sscanf(line, "%lf,%7[^,],%lf,%lf,%lf,%lf,%lf,%lf,%lf", &t, ph, &lt, &l0, &l1, &ra0,
+                       &ra1, &tail, &head) != 9)
+                continue;
+            char *p = line;
+            for (int k = 0; k < 10 && p; k++)
+                p = strchr(p + 1, ',');
+            if (p)
+                sscanf(p + 1, "%d", &c0);
+            for (int k = 0; k < 5 && p; k++)
+                p = strchr(p + 1, ',');
+            if (p)
+                sscanf(p + 1, "%d", &c1);
+            touching += c0 + c1;
+            double com = tail + 0.7 * lt;
+            if (isnan(com0)) {
+                com0 = com;
+                lt0 = lt;
+            }
+            dev = fmax(dev, fabs(com - com0));
+            lt_span = fmax(lt_span, fabs(lt - lt0));
+            rows++;
+        }
+    }
+    fclose(f);
+    CHECK(rows > 1000 && touching == 0 && lt_span > 20.0);
+    CHECK(dev < 1e-6);
+    kc_run_free(&r);
+}
+
+/* Rate independence of the quasi-static gait (paper 4.1): doubling the cycle time. */
+static void check_rate(const char *engine, double tol)
+{
+    char eng[32];
+    snprintf(eng, sizeof eng, "engine=%s", engine);
+    const char *a[] = {eng, "drive.cycles=3", "drive.cycle_time=6.7"};
+    const char *b[] = {eng, "drive.cycles=3", "drive.cycle_time=13.4"};
+    kc_run_result ra, rb;
+    CHECK(run(a, 3, NULL, &ra) == KC_OK);
+    CHECK(run(b, 3, NULL, &rb) == KC_OK);
+    CHECK(ra.gait_mean > 1.0);
+    CHECK_REL(ra.gait_mean, rb.gait_mean, tol);
+    CHECK_REL(ra.speed, 2.0 * rb.speed, 2 * tol + 0.02); /* snaps do not scale with the drive */
+    kc_run_free(&ra);
+    kc_run_free(&rb);
+}
+
+/* Very high friction, no gravity: nothing slips, the ODE gait is the ideal gait. */
+static void test_ode_matches_ideal(void)
+{
+    const char *s[] = {"engine=ode", "drive.cycles=3", "pipe.mu=1000", "gravity=0"};
+    kc_run_result r;
+    CHECK(run(s, 4, NULL, &r) == KC_OK);
+    CHECK(r.ode);
+    CHECK_REL(r.gait_mean, r.gait_ideal, 1e-3);
+    kc_run_free(&r);
+}
+
+/* Bad input: clear errors, no crash. */
+static void test_errors(void)
+{
+    kc_run_result r;
+    kc_scene sc;
+    char err[1024];
+    const char *s1[] = {"drive.lt_min=10"};
+    CHECK(kc_scene_load(&sc, PROTO, s1, 1, err, sizeof err) == KC_OK);
+    CHECK(kc_run(&sc, NULL, &r, err, sizeof err) == KC_ESCENE);
+    CHECK(strstr(err, "drive.lt_min") && strstr(err, "allowed") && strstr(err, PROTO));
+    kc_run_free(&r);
+    const char *s2[] = {"drive.lt_max=150"};
+    CHECK(kc_scene_load(&sc, PROTO, s2, 1, err, sizeof err) == KC_OK);
+    CHECK(kc_run(&sc, NULL, &r, err, sizeof err) == KC_ESCENE);
+    CHECK(strstr(err, "drive.lt_max") != NULL);
+    kc_run_free(&r);
+    const char *s3[] = {"anchors.0.foam_length=0.5", "anchors.0.sheet_length=0.5"};
+    CHECK(kc_scene_load(&sc, PROTO, s3, 2, err, sizeof err) == KC_OK);
+    CHECK(kc_run(&sc, NULL, &r, err, sizeof err) == KC_ESCENE);
+    CHECK(strstr(err, "anchors.0") && strstr(err, "no bend angle"));
+    kc_run_free(&r);
+}
+
+int main(void)
+{
+    test_no_ode();
+    check_com_still("analytic");
+    check_com_still("ode");
+    check_rate("analytic", 0.005);
+    check_rate("ode", 0.005);
+    test_ode_matches_ideal();
+    test_errors();
+    return check_report();
+}
