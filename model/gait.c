@@ -14,13 +14,14 @@ void kc_robot_shape(const kc_robot *r, const double *l, kc_shape *s)
     double base = s->x_tail, twist = 0.0;
     for (int i = 0; i < r->n; i++) {
         const kc_anchor_params *a = &r->anc[i];
+        kc_anchor_tip tip;
+        if (a->count > 0) /* the others are tip 0 turned by whole facets (symmetry) */
+            kc_anchor_tip_at(&r->seg[i], a, 0, l[i], &tip);
         for (int k = 0; k < a->count && s->n_tips < KC_MAX_TIPS; k++) {
-            kc_anchor_tip tip;
-            kc_anchor_tip_at(&r->seg[i], a, k, l[i], &tip);
-            int t = s->n_tips++;
+            int t = s->n_tips++, j = k * r->seg[i].p.N / a->count;
             s->group[t] = i;
             s->x[t] = base + tip.z;
-            s->angle[t] = twist + tip.angle;
+            s->angle[t] = remainder(twist + tip.angle + 2.0 * M_PI * j / r->seg[i].p.N, 2.0 * M_PI);
             s->radius[t] = tip.radius;
         }
         base += l[i];
@@ -28,26 +29,68 @@ void kc_robot_shape(const kc_robot *r, const double *l, kc_shape *s)
     }
 }
 
-void kc_ideal_step(const kc_shape *prev, const kc_shape *next, double pipe_radius,
-                   double *x_com, double *theta, int *holder)
+int kc_holder(const kc_shape *s, double pipe_radius)
 {
     double grip[KC_CHAIN_MAX] = {0};
     int best = -1;
-    for (int t = 0; t < next->n_tips; t++) {
-        double d = next->radius[t] - pipe_radius;
+    for (int t = 0; t < s->n_tips; t++) {
+        double d = s->radius[t] - pipe_radius;
         if (d > 0.0)
-            grip[next->group[t]] += d;
+            grip[s->group[t]] += d;
     }
     for (int i = 0; i < KC_CHAIN_MAX; i++)
         if (grip[i] > 0.0 && (best < 0 || grip[i] > grip[best]))
             best = i;
-    *holder = best;
-    if (best < 0)
-        return; /* no contact: the centre of mass and the rotation stay */
-    for (int t = 0; t < next->n_tips; t++)
-        if (next->group[t] == best) { /* the group moves rigidly: any of its tips */
-            *x_com += prev->x[t] - next->x[t];
-            *theta += remainder(prev->angle[t] - next->angle[t], 2.0 * M_PI);
+    return best;
+}
+
+static void shape_at(const kc_robot *r, const double *l0, const double *l1, double f,
+                     kc_shape *s)
+{
+    double l[KC_CHAIN_MAX];
+    for (int i = 0; i < r->n; i++)
+        l[i] = l0[i] + f * (l1[i] - l0[i]);
+    kc_robot_shape(r, l, s);
+}
+
+/* Move the pose from shape a to shape b with group g holding (-1: nothing moves). */
+static void hold_move(const kc_shape *a, const kc_shape *b, int g, double *x, double *theta)
+{
+    for (int t = 0; g >= 0 && t < b->n_tips; t++)
+        if (b->group[t] == g) { /* the group moves rigidly: any of its tips */
+            *x += a->x[t] - b->x[t];
+            *theta += remainder(a->angle[t] - b->angle[t], 2.0 * M_PI);
             return;
         }
+}
+
+void kc_ideal_advance(const kc_robot *r, const double *l0, const double *l1, const kc_shape *s0,
+                      const kc_shape *s1, double pipe_radius, double *x_com, double *theta,
+                      int *holder)
+{
+    kc_shape a = *s0, b, m;
+    double fa = 0.0;
+    int g1 = kc_holder(s1, pipe_radius);
+    for (int piece = 0; piece < 8 && fa < 1.0; piece++) {
+        int ga = kc_holder(&a, pipe_radius);
+        double fb = 1.0;
+        b = *s1;
+        if (g1 != ga) { /* bisect for the last point still held by ga */
+            double lo = fa, hi = 1.0;
+            while (hi - lo > 1e-9) {
+                double mid = 0.5 * (lo + hi);
+                shape_at(r, l0, l1, mid, &m);
+                if (kc_holder(&m, pipe_radius) == ga)
+                    lo = mid;
+                else
+                    hi = mid;
+            }
+            fb = hi;
+            shape_at(r, l0, l1, fb, &b);
+        }
+        hold_move(&a, &b, ga, x_com, theta);
+        a = b;
+        fa = fb;
+    }
+    *holder = g1;
 }

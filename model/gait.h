@@ -32,12 +32,19 @@ typedef struct {
 /* The shape at segment lengths l[0..n) (mm). */
 void kc_robot_shape(const kc_robot *r, const double *l, kc_shape *s);
 
-/* Ideal gait update (engine "analytic"). Given the rigid pose (x_com mm, theta rad) at the
- * previous shape, return the pose at the new shape: the tips of the strongest touching
- * group (largest mu * stiffness * total interference; a tip touches when its radius exceeds
- * pipe_radius) keep their world position, or, when no tip touches, the centre of mass and
- * the rotation stay put. *holder gets the holding segment, or -1. */
-void kc_ideal_step(const kc_shape *prev, const kc_shape *next, double pipe_radius,
-                   double *x_com, double *theta, int *holder);
+/* The strongest touching group of a shape (largest total interference; with one foam
+ * stiffness and one friction coefficient that is the largest friction capacity), or -1
+ * when no tip touches the pipe (radius > pipe_radius). */
+int kc_holder(const kc_shape *s, double pipe_radius);
+
+/* Ideal gait update (engine "analytic") as the lengths move linearly from l0 to l1 (mm):
+ * the tips of the holding group keep their world position, or, when no tip touches, the
+ * centre of mass and the rotation stay put. Where the holder changes within the move, the
+ * change is located by bisection (to 1e-9 of the move), so the result does not depend on
+ * the time step. Updates the rigid pose x_com (mm) and theta (rad); *holder gets the
+ * holder at l1. s0 and s1 are the shapes at l0 and l1 (kc_robot_shape). */
+void kc_ideal_advance(const kc_robot *r, const double *l0, const double *l1, const kc_shape *s0,
+                      const kc_shape *s1, double pipe_radius, double *x_com, double *theta,
+                      int *holder);
 
 #endif

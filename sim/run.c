@@ -208,14 +208,15 @@ typedef struct {
     int holder;                                           /* segment holding, -1 */
 } contacts;
 
-static int engine_step(const setup *s, engine *e, const kc_shape *prev, const kc_shape *cur,
-                       double dt, contacts *c)
+static int engine_step(const setup *s, engine *e, const double *lprev, const double *lcur,
+                       const kc_shape *prev, const kc_shape *cur, double dt, contacts *c)
 {
     memset(c, 0, sizeof *c);
     int touching[KC_CHAIN_MAX] = {0};
     if (!e->w) { /* the ideal gait */
         double x0 = e->x, th0 = e->theta;
-        kc_ideal_step(prev, cur, s->pipe_radius, &e->x, &e->theta, &c->holder);
+        kc_ideal_advance(&s->robot, lprev, lcur, prev, cur, s->pipe_radius, &e->x, &e->theta,
+                         &c->holder);
         for (int t = 0; t < cur->n_tips; t++) {
             int g = cur->group[t];
             double depth = cur->radius[t] - s->pipe_radius;
@@ -323,8 +324,9 @@ static int simulate(const setup *s, int ode, FILE *trace, kc_cycle_stats *cyc, l
         return st;
     kc_sample smp;
     kc_tracker_sample(&tr, &smp);
-    double l[KC_CHAIN_MAX], sb[KC_CHAIN_MAX], sa[KC_CHAIN_MAX], lt = smp.lt;
+    double l[KC_CHAIN_MAX], lprev[KC_CHAIN_MAX], sb[KC_CHAIN_MAX], sa[KC_CHAIN_MAX], lt = smp.lt;
     memcpy(l, smp.l, sizeof l);
+    memcpy(lprev, smp.l, sizeof lprev);
     kc_shape prev, cur;
     kc_robot_shape(&s->robot, l, &prev);
     engine e;
@@ -347,7 +349,11 @@ static int simulate(const setup *s, int ode, FILE *trace, kc_cycle_stats *cyc, l
             phase = dir > 0 ? 1 : 3;
         } else {
             int d;
-            double target = drive_lt(s, tau + dt, &d);
+            /* the last step of a cycle ends exactly on the cycle boundary */
+            double step = fmin(dt, (c + 1) * T - tau);
+            if (!(step > 1e-9 * T))
+                step = dt;
+            double target = drive_lt(s, tau + step, &d);
             st = kc_tracker_move(&tr, target, &ev);
             if (st)
                 break;
@@ -359,13 +365,13 @@ static int simulate(const setup *s, int ode, FILE *trace, kc_cycle_stats *cyc, l
                     break;
                 memcpy(sb, J->before.l, sizeof sb);
                 memcpy(sa, J->after.l, sizeof sa);
-                tau = drive_time_at(s, tau + 0.5 * dt, dir, J->lt);
+                tau = drive_time_at(s, tau + 0.5 * step, dir, J->lt);
                 lt = J->lt;
                 snap_k = 1;
                 snap_left = snap_n - 1;
                 phase = dir > 0 ? 1 : 3;
             } else {
-                tau += dt;
+                tau += step;
                 phase = dir > 0 ? 0 : 2;
             }
         }
@@ -382,7 +388,8 @@ static int simulate(const setup *s, int ode, FILE *trace, kc_cycle_stats *cyc, l
         kc_robot_shape(&s->robot, l, &cur);
         double head_before = e.x + prev.x_head;
         contacts ct;
-        st = engine_step(s, &e, &prev, &cur, dt, &ct);
+        st = engine_step(s, &e, lprev, l, &prev, &cur, dt, &ct);
+        memcpy(lprev, l, sizeof lprev);
         if (st)
             break;
         (*steps)++;

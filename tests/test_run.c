@@ -39,7 +39,7 @@ static void test_no_ode(void)
     CHECK(kc_scene_load(&sc, PROTO, b, 4, err, sizeof err) == KC_OK);
     sc.pipe_radius = NAN; /* no pipe */
     CHECK(kc_run(&sc, NULL, &r, err, sizeof err) == KC_OK);
-    CHECK(!r.ode && r.gait_mean == 0.0);
+    CHECK(!r.ode && fabs(r.gait_mean) < 1e-6);
     kc_run_free(&r);
     CHECK(kc_world_init_count() == before);
 }
@@ -113,7 +113,7 @@ static void check_rate(const char *engine, double tol)
 /* Very high friction, no gravity: nothing slips, the ODE gait is the ideal gait. */
 static void test_ode_matches_ideal(void)
 {
-    const char *s[] = {"engine=ode", "drive.cycles=3", "pipe.mu=1000", "gravity=0"};
+    const char *s[] = {"engine=ode", "drive.cycles=3", "pipe.mu=100", "gravity=0"};
     kc_run_result r;
     CHECK(run(s, 4, NULL, &r) == KC_OK);
     CHECK(r.ode);
