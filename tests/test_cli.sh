@@ -232,5 +232,46 @@ check "3 segments: before/after have 3 lengths summing to lt" jqt "$T/out" 'all(
 run path "$T/three.cfg" --csv "$T/three.csv"; check "3 segments CSV exits 0" is "$rc" 0
 check "3 segments CSV rows consistent" csv_ok "$T/three.csv"
 
+# ---- 10. crawl run: the prototype beside table 2, outputs, bad input
+run run "$PROTO" --cycles 3 --json --trace "$T/trace.csv" --cycles-csv "$T/cycles.csv"
+check "run exits 0" is "$rc" 0
+check "run JSON without nan" no_nan "$T/out"
+check "run JSON keys" jqt "$T/out" 'has("engine", "cycles", "cycle_time", "gait", "gait_ideal",
+    "speed", "slip", "measured", "error", "stages") and .engine == "ode" and .cycles == 3'
+check "run: gait per cycle and its mean" jqt "$T/out" '(.gait.per_cycle | length == 3) and
+    near(.gait.mean; (.gait.per_cycle | add / 3); 1e-9)'
+check "run: measured is table 2" jqt "$T/out" '.measured == {"gait": 22, "speed": 3.3, "cycle_time": 6.7}'
+check "run: relative errors from the numbers" jqt "$T/out" '
+    near(.error.gait; (.gait.mean - 22) / 22; 1e-12) and near(.error.speed; (.speed - 3.3) / 3.3; 1e-12)'
+check "run: speed = gait / cycle time" jqt "$T/out" 'near(.speed; .gait.mean / .cycle_time; 1e-6 * .speed)'
+check "run: slip per anchor group" jqt "$T/out" '[.slip[].segment] == [0, 1] and all(.slip[]; .axial >= 0)'
+check "run: stages with wall times" jqt "$T/out" '[.stages[].name] == ["path", "anchor_design", "analytic", "ode"]'
+check "trace has a row per step" is "$(($(wc -l <"$T/trace.csv") - 1))" "$(jq .steps "$T/out")"
+check "trace header" grep -q '^t_s,phase,lt_mm,l0_mm,l1_mm,ra0_mm,ra1_mm,tail_mm,head_mm,theta_rad,contact0' "$T/trace.csv"
+check "cycles CSV: 3 rows" is "$(($(wc -l <"$T/cycles.csv") - 1))" 3
+check "cycles CSV gaits match the JSON" is "$(awk -F, 'NR > 1 {printf "%.6f\n", $3}' "$T/cycles.csv")" \
+    "$(jq -r '.gait.per_cycle[] | . * 1e6 | round / 1e6 | tostring' "$T/out" | awk '{printf "%.6f\n", $1}')"
+run run "$PROTO" --cycles 2 --set engine=analytic --json
+check "analytic run: gait = ideal" jqt "$T/out" '.engine == "analytic" and near(.gait.mean; .gait_ideal; 1e-12)'
+run run "$PROTO" --cycles 1; check "run summary exits 0" is "$rc" 0
+check "run summary beside table 2" has "$T/out" "measured"
+while IFS='|' read -r set want; do
+    run run "$PROTO" --cycles 1 --set "$set"
+    check "run --set $set exits 2" is "$rc" 2
+    check "run --set $set message" has "$T/err" "$want"
+    check "run --set $set: no output" [ ! -s "$T/out" ]
+done <<'EOF_RUN'
+pipe.radius=30|pipe.radius: 30 is narrower than the retracted robot (allowed: > 39.1969
+robot.mass=0|robot.mass: 0 is out of range (allowed: (0, 1e+06])
+drive.dt=0.1|drive.dt: 0.1 is longer than a jump (allowed: <= drive.snap_time = 0.05 s)
+drive.lt_min=10|drive.lt_min: 10 is outside (allowed: [20, 99.2979] mm, the solver's path)
+drive.lt_max=200|drive.lt_max: 200 is outside
+pipe.radius=200|anchors.0: no bend angle
+drive.cycle_time=0|drive.cycle_time: 0 is out of range
+EOF_RUN
+run run "$PROTO" --cycles 1 --set drive.lt_min=10 --trace "$T/keep.csv"
+check "failed run leaves the trace untouched" is "$(cat "$T/keep.csv")" "keep me"
+check "failed run: message names the file" has "$T/err" "scenes/prototype.cfg"
+
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
