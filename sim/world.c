@@ -32,6 +32,7 @@
  * with motion_i = -vel . t_i (t_1 = +x, t_2 = +theta); likewise along the normal. */
 #define MOTION_SIGN (-1.0)
 #define QS_INERTIA KC_WORLD_QS_INERTIA
+#define QS_ESCAPE_SPEED 10.0 /* mm/s: beyond the kinematic speeds, a quasi-static step is lost */
 
 typedef struct {
     dGeomID geom;        /* sphere of radius KC_WORLD_TIP_RADIUS on the robot body */
@@ -341,6 +342,24 @@ static void tip_result(kc_world *w, tip *t, const dReal *v, const dReal *om, con
         t->st.pos_world[i] = (x[i] + p[i]) / MM;
 }
 
+/* One dWorldStep with the scaled (qs) or the real inertia; returns ODE's 1/0. */
+static int attempt(kc_world *w, int qs)
+{
+    const kc_world_def *d = &w->def;
+    const dReal *R = dBodyGetRotation(w->body);
+    /* quasi-static: inertia scaled down; the regularisation (world CFM, friction slip) is
+     * scaled with it, so that the constraint problem keeps its conditioning */
+    dBodySetMass(w->body, qs ? &w->mass_qs : &w->mass);
+    dWorldSetCFM(w->world, qs ? WORLD_CFM / QS_INERTIA : WORLD_CFM);
+    w->slip = qs ? FRICTION_SLIP / QS_INERTIA : FRICTION_SLIP;
+    for (int k = 0; k < d->n_tips; k++)
+        tip_contact(w, &w->tips[k], R);
+    double m = d->mass * MM; /* kg */
+    dBodyAddForce(w->body, m * d->gravity[0] + w->force_x, m * d->gravity[1], m * d->gravity[2]);
+    dBodyAddTorque(w->body, w->torque_x, 0, 0);
+    return dWorldStep(w->world, d->dt); /* 1 on success, 0 if out of working memory */
+}
+
 int kc_world_step(kc_world *w)
 {
     if (!w)
@@ -355,28 +374,38 @@ int kc_world_step(kc_world *w)
         dBodySetLinearVel(w->body, 0, 0, 0);
         dBodySetAngularVel(w->body, 0, 0, 0);
     }
-    const dReal *R = dBodyGetRotation(w->body);
     int touching = 0; /* will a tip touch? (depth = rho - R > 0, see tip_contact) */
-    for (int k = 0; k < d->n_tips; k++)
-        touching += hypot(w->tips[k].pos[1], w->tips[k].pos[2]) > d->pipe_radius * MM;
-    int qs = d->quasi_static && touching > 0;
-    /* quasi-static: inertia scaled down; the regularisation (world CFM, friction slip) is
-     * scaled with it, so that the constraint problem keeps its conditioning */
-    dBodySetMass(w->body, qs ? &w->mass_qs : &w->mass);
-    dWorldSetCFM(w->world, qs ? WORLD_CFM / QS_INERTIA : WORLD_CFM);
-    w->slip = qs ? FRICTION_SLIP / QS_INERTIA : FRICTION_SLIP;
-    for (int k = 0; k < d->n_tips; k++)
-        tip_contact(w, &w->tips[k], R);
-
-    double m = d->mass * MM; /* kg */
-    dBodyAddForce(w->body, m * d->gravity[0] + w->force_x, m * d->gravity[1], m * d->gravity[2]);
-    dBodyAddTorque(w->body, w->torque_x, 0, 0);
+    double vkin = 0.0; /* mm/s, fastest tip relative to the robot */
+    for (int k = 0; k < d->n_tips; k++) {
+        const tip *t = &w->tips[k];
+        touching += hypot(t->pos[1], t->pos[2]) > d->pipe_radius * MM;
+        vkin = fmax(vkin, sqrt(t->vel[0] * t->vel[0] + t->vel[1] * t->vel[1] + t->vel[2] * t->vel[2]) / MM);
+    }
+    dVector3 x0;
+    dQuaternion q0;
+    memcpy(x0, dBodyGetPosition(w->body), sizeof x0);
+    memcpy(q0, dBodyGetQuaternion(w->body), sizeof q0);
+    int qs = d->quasi_static && touching > 0, ok = attempt(w, qs);
+    if (ok && qs) {
+        /* the contacts cannot hold the load (e.g. gravity on an incline): quasi-static
+         * equilibrium is lost and the scaled inertia would let the robot fly off; redo the
+         * step with the real inertia, so the robot slides as a body of its mass would */
+        const dReal *v = dBodyGetLinearVel(w->body), *om = dBodyGetAngularVel(w->body);
+        double speed = (fabs(v[0]) + fabs(om[0]) * d->pipe_radius * MM) / MM;
+        if (speed > 10.0 * vkin + QS_ESCAPE_SPEED) {
+            dJointGroupEmpty(w->contacts);
+            dBodySetPosition(w->body, x0[0], x0[1], x0[2]);
+            dBodySetQuaternion(w->body, q0);
+            dBodySetLinearVel(w->body, 0, 0, 0);
+            dBodySetAngularVel(w->body, 0, 0, 0);
+            ok = attempt(w, 0);
+        }
+    }
     w->force_x = w->torque_x = 0;
-    int ok = dWorldStep(w->world, d->dt); /* 1 on success, 0 if out of working memory */
 
     const dReal *v = dBodyGetLinearVel(w->body), *om = dBodyGetAngularVel(w->body);
     const dReal *x = dBodyGetPosition(w->body);
-    R = dBodyGetRotation(w->body);
+    const dReal *R = dBodyGetRotation(w->body);
     for (int k = 0; k < d->n_tips; k++)
         tip_result(w, &w->tips[k], v, om, x, R);
     w->theta += remainder(atan2(R[9], R[5]) - w->theta, TWO_PI);

@@ -47,7 +47,9 @@
  * negligible force (KC_WORLD_QS_INERTIA m v / dt) and inertia never decides the gait; gravity
  * keeps the real mass. The constraint regularisation (world CFM, friction slip) is scaled
  * with it; normal forces then match stiffness x interference to about 5e-6. With no tip
- * touching, the real inertia moves the robot (on an incline it falls). */
+ * touching, the real inertia moves the robot (on an incline it falls), and so it does when
+ * the contacts cannot hold the load: a scaled-inertia step whose robot speed exceeds ten
+ * times the fastest tip's relative speed plus 10 mm/s is redone with the real inertia. */
 #define KC_WORLD_QS_INERTIA 1e-3
 
 typedef struct {
