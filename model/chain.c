@@ -473,6 +473,20 @@ static double ray_descend(const kc_chain *c, const double *x0, const double *v, 
     return tmax;
 }
 
+/* How far x0 + t sign v can go (t >= 0) before a segment meets a stop. */
+static double ray_room(const kc_chain *c, const double *x0, const double *v, double sign)
+{
+    double tmax = INFINITY;
+    for (int i = 0; i < c->n; i++) {
+        double vi = sign * v[i];
+        if (vi > 0.0)
+            tmax = fmin(tmax, (c->seg[i].hi - x0[i]) / vi);
+        else if (vi < 0.0)
+            tmax = fmin(tmax, (c->seg[i].lo - x0[i]) / vi);
+    }
+    return tmax;
+}
+
 /* Descent minimisation of E_t at fixed total length from x (feasible), respecting the
  * stops: an active-set method (a segment on a stop is released, one at a time, when the
  * chain force of the free set exceeds what the stop holds), Newton steps on the free set
@@ -552,20 +566,12 @@ static int descend(const kc_chain *c, double *x)
         if (!(slope < 0.0)) {
             /* no usable Newton step (indefinite, or ill-conditioned at an inflection): go
              * along the projected gradient to its first minimum (or the first stop) */
-            double tmax = INFINITY, move = 0.0;
-            int hit = -1;
-            for (int i = 0; i < n; i++) {
+            double move = 0.0;
+            for (int i = 0; i < n; i++)
                 d[i] = in[i] ? -(g[i] - gbar) / hs : 0.0;
-                const kc_segment *s = &c->seg[i];
-                double a = d[i] < 0.0 ? (s->lo - x[i]) / d[i] : (d[i] > 0.0 ? (s->hi - x[i]) / d[i] : INFINITY);
-                if (a < tmax) {
-                    tmax = a;
-                    hit = i;
-                }
-            }
-            double t = ray_descend(c, x, d, tmax);
-            for (int i = 0; i < n; i++) {
-                double y = i == hit && t == tmax ? (d[i] < 0.0 ? c->seg[i].lo : c->seg[i].hi) : x[i] + t * d[i];
+            double tmax = ray_room(c, x, d, 1.0), t = ray_descend(c, x, d, tmax);
+            for (int i = 0; i < n; i++) { /* clamp: the segment that meets its stop lands on it */
+                double y = fmin(fmax(x[i] + t * d[i], c->seg[i].lo), c->seg[i].hi);
                 move = fmax(move, fabs(y - x[i]));
                 x[i] = y;
             }
@@ -742,20 +748,6 @@ static int gradient_flow(const kc_chain *c, double *x)
     gsl_odeiv2_control_free(ctl);
     gsl_odeiv2_step_free(step);
     return st;
-}
-
-/* How far x0 + t sign v can go (t >= 0) before a segment meets a stop. */
-static double ray_room(const kc_chain *c, const double *x0, const double *v, double sign)
-{
-    double tmax = INFINITY;
-    for (int i = 0; i < c->n; i++) {
-        double vi = sign * v[i];
-        if (vi > 0.0)
-            tmax = fmin(tmax, (c->seg[i].hi - x0[i]) / vi);
-        else if (vi < 0.0)
-            tmax = fmin(tmax, (c->seg[i].lo - x0[i]) / vi);
-    }
-    return tmax;
 }
 
 /* Land a jump: from the state where the tracked minimum ends, follow the energy downhill
