@@ -132,6 +132,32 @@ static double seg_inverse(const kc_segment *s, int k, double F)
     return root_bracketed(inv_fn, &ctx, a, b);
 }
 
+/* seg_inverse from a nearby length: a bracket grown from `hint` (the previous solution, when
+ * F has moved a little) keeps Brent to a few iterations; the whole interval otherwise. */
+static double seg_inverse_near(const kc_segment *s, int k, double F, double hint)
+{
+    double a = seg_break(s, k), b = seg_break(s, k + 1);
+    if (!(hint > a && hint < b))
+        return seg_inverse(s, k, F);
+    inv_ctx ctx = {s, F};
+    double f0 = inv_fn(hint, &ctx);
+    if (f0 == 0.0)
+        return hint;
+    double h = seg_h(s, hint);
+    if (!isfinite(f0) || !isfinite(h) || h == 0.0)
+        return seg_inverse(s, k, F);
+    double dir = -f0 / h > 0.0 ? 1.0 : -1.0, d = 2.0 * fabs(f0 / h) + 1e-12 * (b - a);
+    for (int it = 0; it < 8; it++, d *= 8.0) {
+        double x = hint + dir * d;
+        if (x <= a || x >= b)
+            break;
+        double fx = inv_fn(x, &ctx);
+        if ((fx < 0.0) != (f0 < 0.0))
+            return root_bracketed(inv_fn, &ctx, fmin(hint, x), fmax(hint, x));
+    }
+    return seg_inverse(s, k, F);
+}
+
 /* ---------------------------------------------------------------- chain */
 
 double kc_chain_energy(const kc_chain *c, const double *l)
@@ -268,7 +294,7 @@ static double trk_set(trk *t, double s)
         if (t->stop[i])
             t->l[i] = stop_len(&c->seg[i], t->stop[i]);
         else if (i != L)
-            t->l[i] = seg_inverse(&c->seg[i], t->br[i], t->F);
+            t->l[i] = seg_inverse_near(&c->seg[i], t->br[i], t->F, t->l[i]);
         lt += t->l[i];
     }
     t->lt = lt;
@@ -940,6 +966,30 @@ static int advance_from_stops(trk *t, kc_path *p, int d)
     return settle(t, p, KC_JUMP_RELEASE, &before, released);
 }
 
+/* The leader length in [s0, s_ev] where l_t = x->target (it is bracketed there), s0 being
+ * the current state: first in a narrow bracket around the Newton step (d l_t / d s from the
+ * stiffnesses), which keeps the other segments' inverses near their previous solutions; the
+ * whole range if that does not bracket. */
+static double solve_target(trk *t, lt_ctx *x, double s0, double s_ev)
+{
+    const kc_chain *c = t->c;
+    int L = t->leader;
+    double hL = seg_h(&c->seg[L], s0), sum = 0.0, f0 = t->lt - x->target;
+    for (int i = 0; i < c->n; i++)
+        if (!t->stop[i] && i != L)
+            sum += 1.0 / seg_h(&c->seg[i], t->l[i]);
+    double g = 1.0 + hL * sum, guess = s0 - f0 / g;
+    if (isfinite(guess) && f0 != 0.0)
+        for (double grow = 1.5; grow < 20.0; grow *= 3.0) {
+            double sb = s0 + grow * (guess - s0);
+            if ((sb - s0) * (s_ev - sb) <= 0.0)
+                break;
+            if ((lt_fn(sb, x) < 0.0) != (f0 < 0.0))
+                return root_bracketed(lt_fn, x, s0, sb);
+        }
+    return root_bracketed(lt_fn, x, s0, s_ev);
+}
+
 /* The next event of the current configuration in direction d: the leader's interval end,
  * another free segment's interval end, a stop release, or a fold (scanned between). The
  * state is left unchanged. */
@@ -999,6 +1049,7 @@ static void next_event(trk *t, int d)
         }
     }
     keep.ev_valid = 1;
+    keep.ev_lt = trk_set(t, s_ev);
     keep.ev = ev;
     keep.ev_who = who;
     keep.ev_dirF = dirF;
@@ -1028,14 +1079,14 @@ static int advance_to(trk *t, kc_path *p, int d, double target)
             next_event(t, d);
         int ev = t->ev, who = t->ev_who, dirF = t->ev_dirF;
         double s_ev = t->ev_s, F_ev = t->ev_F;
-        /* the target before the event? */
-        double lt_ev = trk_set(t, s_ev);
-        if (d * (lt_ev - target) >= 0.0) {
-            double s = root_bracketed(lt_fn, &x, s0, s_ev);
+        /* the target before the event? (the state is still at s0 here) */
+        if (d * (t->ev_lt - target) >= 0.0) {
+            double s = solve_target(t, &x, s0, s_ev);
             trk_set(t, s);
             t->lt = target;
             return KC_OK;
         }
+        trk_set(t, s_ev);
         t->ev_valid = 0; /* the configuration changes now */
         kc_sample before;
         trk_sample(t, &before);

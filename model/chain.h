@@ -93,7 +93,7 @@ typedef struct {
     int br[KC_CHAIN_MAX];
     int leader;
     int ev_valid, ev, ev_who, ev_dirF, ev_dir;
-    double ev_s, ev_F;
+    double ev_s, ev_F, ev_lt;
 } kc_tracker;
 
 /* Start with every segment at state (0) (direction KC_STRETCH) or (1) (KC_COMPRESS). */

@@ -473,6 +473,8 @@ json_t *kc_run_json(const kc_scene *sc, const kc_run_result *r)
     json_array_append_new(stages, json_pack("{s:s, s:o}", "name", "path", "seconds", num(r->t_path)));
     json_array_append_new(stages,
                           json_pack("{s:s, s:o}", "name", "anchor_design", "seconds", num(r->t_design)));
+    json_array_append_new(stages,
+                          json_pack("{s:s, s:o}", "name", "kinematics", "seconds", num(r->t_kinematics)));
     json_array_append_new(stages, json_pack("{s:s, s:o}", "name", "analytic", "seconds", num(r->t_ideal)));
     if (r->ode)
         json_array_append_new(stages, json_pack("{s:s, s:o}", "name", "ode", "seconds", num(r->t_ode)));
@@ -511,8 +513,8 @@ void kc_run_text(const kc_scene *sc, const kc_run_result *r, FILE *f)
         if (r->has_anchors[g])
             fprintf(f, "  slip per cycle, segment %d anchors: %.4f mm along, %.4f mm around\n", g,
                     r->slip_axial[g], r->slip_circ[g]);
-    fprintf(f, "  stages: path %.4f s, anchor design %.4f s, analytic %.4f s", r->t_path,
-            r->t_design, r->t_ideal);
+    fprintf(f, "  stages: path %.4f s, anchor design %.4f s, kinematics %.4f s, analytic %.4f s",
+            r->t_path, r->t_design, r->t_kinematics, r->t_ideal);
     if (r->ode)
         fprintf(f, ", ode %.4f s", r->t_ode);
     fprintf(f, " (%ld steps)\n", r->steps);

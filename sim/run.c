@@ -309,12 +309,56 @@ static void trace_row(FILE *f, const setup *s, double t, int phase, double lt, c
     fprintf(f, "\n");
 }
 
-/* One engine through all cycles; per-cycle statistics into cyc[0..cycles). */
-static int simulate(const setup *s, int ode, FILE *trace, kc_cycle_stats *cyc, long *steps)
+/* One engine's pose and per-cycle bookkeeping. */
+typedef struct {
+    engine e;
+    kc_cycle_stats *cyc;
+    double head0, tail0; /* mm, world positions at the start of the cycle */
+    int hold[4][KC_CHAIN_MAX + 1];
+    double wall;         /* s, wall time in engine_step */
+} lane;
+
+static void lane_step_stats(lane *ln, int c, int phase, int n, double head_before,
+                            const kc_shape *cur, const contacts *ct, double dt)
+{
+    kc_cycle_stats *cs = &ln->cyc[c];
+    double head = ln->e.x + cur->x_head;
+    if (phase == 3 && head < head_before)
+        cs->backward += head_before - head;
+    for (int g = 0; g < n; g++) {
+        cs->slip_axial[g] += ct->slip[g] * dt;
+        cs->slip_circ[g] += ct->slip_circ[g] * dt;
+    }
+    ln->hold[phase][ct->holder + 1]++;
+}
+
+static void lane_end_cycle(lane *ln, int c, int n, const kc_shape *cur, double time)
+{
+    kc_cycle_stats *cs = &ln->cyc[c];
+    double head = ln->e.x + cur->x_head, tail = ln->e.x + cur->x_tail;
+    cs->time = time;
+    cs->gait = head - ln->head0;
+    cs->tail = tail - ln->tail0;
+    for (int p = 0; p < 4; p++) {
+        int best = 0;
+        for (int g = 1; g <= n; g++)
+            if (ln->hold[p][g] > ln->hold[p][best])
+                best = g;
+        cs->holder[p] = best - 1;
+    }
+    memset(ln->hold, 0, sizeof ln->hold);
+    ln->head0 = head;
+    ln->tail0 = tail;
+}
+
+/* Both engines through all cycles on one kinematic sequence: the analytic engine into
+ * ideal[], the ODE engine (when ode) into cyc[]; the trace follows the engine that counts. */
+static int simulate(const setup *s, int ode, FILE *trace, kc_cycle_stats *ideal,
+                    kc_cycle_stats *cyc, kc_run_result *r)
 {
     const kc_scene *sc = s->sc;
     int n = sc->n_segments, dir = 1, st;
-    double dt = sc->drive_dt, T = sc->drive_cycle_time;
+    double dt = sc->drive_dt, T = sc->drive_cycle_time, t_kin = 0.0, w0 = now_s();
     kc_tracker tr;
     kc_path ev;
     memset(&ev, 0, sizeof ev);
@@ -329,19 +373,23 @@ static int simulate(const setup *s, int ode, FILE *trace, kc_cycle_stats *cyc, l
     memcpy(lprev, smp.l, sizeof lprev);
     kc_shape prev, cur;
     kc_robot_shape(&s->robot, l, &prev);
-    engine e;
-    st = engine_start(s, ode, prev.n_tips, &e);
-    if (st)
-        return st;
-    if (trace)
+    lane lanes[2];
+    int n_lanes = ode ? 2 : 1;
+    memset(lanes, 0, sizeof lanes);
+    lanes[0].cyc = ideal;
+    lanes[1].cyc = cyc;
+    for (int k = 0; k < n_lanes && !st; k++) {
+        st = engine_start(s, k == 1, prev.n_tips, &lanes[k].e);
+        lanes[k].head0 = prev.x_head;
+        lanes[k].tail0 = prev.x_tail;
+    }
+    lane *shown = &lanes[n_lanes - 1];
+    if (!st && trace)
         trace_header(trace, s);
     double tau = 0.0, t = 0.0, t_start = 0.0;
-    double head0 = e.x + prev.x_head, tail0 = e.x + prev.x_tail;
     int snap_n = (int)ceil(sc->drive_snap_time / dt - 1e-9), snap_left = 0, snap_k = 0, c = 0;
-    int hold[4][KC_CHAIN_MAX + 1];
-    memset(hold, 0, sizeof hold);
-    memset(&cyc[0], 0, sizeof cyc[0]);
-    while (c < sc->drive_cycles) {
+    while (!st && c < sc->drive_cycles) {
+        double k0 = now_s();
         int phase;
         if (snap_left > 0) {
             snap_k++;
@@ -386,46 +434,36 @@ static int simulate(const setup *s, int ode, FILE *trace, kc_cycle_stats *cyc, l
         }
         t += dt;
         kc_robot_shape(&s->robot, l, &cur);
-        double head_before = e.x + prev.x_head;
-        contacts ct;
-        st = engine_step(s, &e, lprev, l, &prev, &cur, dt, &ct);
-        memcpy(lprev, l, sizeof lprev);
-        if (st)
-            break;
-        (*steps)++;
-        double head = e.x + cur.x_head;
-        kc_cycle_stats *cs = &cyc[c];
-        if (phase == 3 && head < head_before)
-            cs->backward += head_before - head;
-        for (int g = 0; g < n; g++) {
-            cs->slip_axial[g] += ct.slip[g] * dt;
-            cs->slip_circ[g] += ct.slip_circ[g] * dt;
+        t_kin += now_s() - k0;
+        for (int k = 0; k < n_lanes && !st; k++) {
+            lane *ln = &lanes[k];
+            double e0 = now_s(), head_before = ln->e.x + prev.x_head;
+            contacts ct;
+            st = engine_step(s, &ln->e, lprev, l, &prev, &cur, dt, &ct);
+            ln->wall += now_s() - e0;
+            if (st)
+                break;
+            lane_step_stats(ln, c, phase, n, head_before, &cur, &ct, dt);
+            if (trace && ln == shown)
+                trace_row(trace, s, t, phase, lt, l, &cur, &ln->e, &ct);
         }
-        hold[phase][ct.holder + 1]++;
-        if (trace)
-            trace_row(trace, s, t, phase, lt, l, &cur, &e, &ct);
+        memcpy(lprev, l, sizeof lprev);
+        r->steps++;
         prev = cur;
-        if (snap_left == 0 && tau >= (c + 1) * T - 1e-9 * T) { /* the cycle ends */
-            cs->time = t - t_start;
-            cs->gait = head - head0;
-            cs->tail = (e.x + cur.x_tail) - tail0;
-            for (int p = 0; p < 4; p++) {
-                int best = 0;
-                for (int g = 1; g <= n; g++)
-                    if (hold[p][g] > hold[p][best])
-                        best = g;
-                cs->holder[p] = best - 1;
-            }
-            memset(hold, 0, sizeof hold);
-            head0 = head;
-            tail0 = e.x + cur.x_tail;
+        if (!st && snap_left == 0 && tau >= (c + 1) * T - 1e-9 * T) { /* the cycle ends */
+            for (int k = 0; k < n_lanes; k++)
+                lane_end_cycle(&lanes[k], c, n, &cur, t - t_start);
             t_start = t;
-            if (++c < sc->drive_cycles)
-                memset(&cyc[c], 0, sizeof cyc[c]);
+            c++;
         }
     }
     kc_path_free(&ev);
-    kc_world_destroy(e.w);
+    for (int k = 0; k < n_lanes; k++)
+        kc_world_destroy(lanes[k].e.w);
+    r->t_kinematics = t_kin;
+    r->t_ideal = lanes[0].wall;
+    r->t_ode = ode ? lanes[1].wall : 0.0;
+    r->t_simulate = now_s() - w0;
     return st;
 }
 
@@ -455,19 +493,9 @@ int kc_run(const kc_scene *sc, FILE *trace, kc_run_result *r, char *err, size_t 
     }
     /* the ode engine needs a pipe; without one nothing can touch and ODE is not started */
     r->ode = strcmp(sc->engine, "ode") == 0 && isfinite(s.pipe_radius);
-    double t0 = now_s();
-    long steps = 0;
-    st = simulate(&s, 0, r->ode ? NULL : trace, ideal, &steps);
-    r->t_ideal = now_s() - t0;
-    if (!st && r->ode) {
-        t0 = now_s();
-        steps = 0;
-        st = simulate(&s, 1, trace, r->cycle, &steps);
-        r->t_ode = now_s() - t0;
-    } else if (!st) {
+    st = simulate(&s, r->ode, trace, ideal, r->cycle, r);
+    if (!st && !r->ode)
         memcpy(r->cycle, ideal, (size_t)nc * sizeof *ideal);
-    }
-    r->steps = steps;
     if (st) {
         free(ideal);
         snprintf(err, errlen, "%s: the crawl simulation failed: %s", sc->file, kc_strerror(st));

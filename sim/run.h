@@ -42,8 +42,10 @@ typedef struct {
     double bend[KC_CHAIN_MAX];        /* rad, anchor bend angle in use */
     double cutoff[KC_CHAIN_MAX];      /* mm, cut-off the bend was designed for (NAN: given) */
     double lt_min, lt_max;            /* mm, drive range */
-    double t_path, t_design, t_ideal, t_ode; /* s, wall time of the stages */
-    long steps;                       /* time steps of the engine that ran */
+    double t_path, t_design;          /* s, wall time: equilibrium paths, anchor design */
+    double t_simulate;                /* s, wall time of the time loop, of which: */
+    double t_kinematics, t_ideal, t_ode; /* drive and shapes, analytic engine, ODE engine */
+    long steps;                       /* time steps (both engines run on the same steps) */
 } kc_run_result;
 
 /* The scene's anchors per segment (count 0: none): bend angles as given, or designed so the

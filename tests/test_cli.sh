@@ -245,7 +245,7 @@ check "run: relative errors from the numbers" jqt "$T/out" '
     near(.error.gait; (.gait.mean - 22) / 22; 1e-12) and near(.error.speed; (.speed - 3.3) / 3.3; 1e-12)'
 check "run: speed = gait / cycle time" jqt "$T/out" 'near(.speed; .gait.mean / .cycle_time; 1e-6 * .speed)'
 check "run: slip per anchor group" jqt "$T/out" '[.slip[].segment] == [0, 1] and all(.slip[]; .axial >= 0)'
-check "run: stages with wall times" jqt "$T/out" '[.stages[].name] == ["path", "anchor_design", "analytic", "ode"]'
+check "run: stages with wall times" jqt "$T/out" '[.stages[].name] == ["path", "anchor_design", "kinematics", "analytic", "ode"]'
 check "trace has a row per step" is "$(($(wc -l <"$T/trace.csv") - 1))" "$(jq .steps "$T/out")"
 check "trace header" grep -q '^t_s,phase,lt_mm,l0_mm,l1_mm,ra0_mm,ra1_mm,tail_mm,head_mm,theta_rad,contact0' "$T/trace.csv"
 check "cycles CSV: 3 rows" is "$(($(wc -l <"$T/cycles.csv") - 1))" 3
