@@ -874,7 +874,7 @@ static int land(trk *t, const int *released)
 
 /* ---------------------------------------------------------------- exact tracking */
 
-enum { EV_TARGET, EV_LEADER_END, EV_OTHER_END, EV_RELEASE, EV_FOLD };
+enum { EV_LEADER_END, EV_OTHER_END, EV_RELEASE, EV_FOLD };
 
 /* Stable? at most one negative stiffness and a positive definite constrained Hessian. */
 static int trk_stable(const trk *t)
