@@ -179,8 +179,8 @@ static int cmd_path(int argc, char **argv)
             cut[cycle.seg_II] = cycle.cutoff[1];
         }
         if (kc_scene_anchors(&sc, seg, cut, anc, has, bend, cutoff, err, sizeof err)) {
-            fprintf(stderr, "crawl: %s\n", err);
-            rc = EXIT_USAGE;
+            /* the paths stand on their own: report them, without anchor radii */
+            fprintf(stderr, "crawl: note: no anchor radii: %s\n", err);
         } else {
             r.anc = anc;
             r.bend = bend;

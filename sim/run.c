@@ -63,10 +63,16 @@ int kc_scene_anchors(const kc_scene *sc, const kc_segment *seg, const double cut
         const kc_scene_anchor *a = &sc->anchors[g];
         int i = a->segment;
         kc_anchor_params *p = &anc[i];
+        char key[64], allowed[64];
+        if (a->count > seg[i].p.N) {
+            snprintf(key, sizeof key, "anchors.%d.count", g);
+            snprintf(allowed, sizeof allowed, "1..%d, one anchor per facet at most", seg[i].p.N);
+            return fail_key(sc, err, n, key, allowed, "%d is more than the segment's %d facets",
+                            a->count, seg[i].p.N);
+        }
         *p = (kc_anchor_params){a->count, strcmp(a->edge, "top") == 0, a->sheet_length,
                                 a->foam_length,  a->foam_width, a->foam_thickness, 0.0};
         has[i] = 1;
-        char key[64];
         if (!isnan(a->bend)) {
             p->bend = bend[i] = a->bend * DEG;
             continue;
@@ -110,6 +116,14 @@ static int make_setup(const kc_scene *sc, setup *s, kc_run_result *r, char *err,
     if (st)
         return fail_key(sc, err, n, "segments", NULL, "%s", kc_strerror(st));
     s->pipe_radius = isnan(sc->pipe_radius) ? INFINITY : sc->pipe_radius;
+    for (int i = 0; i < sc->n_segments; i++) /* the pipe must hold the retracted robot */
+        if (!(s->pipe_radius > s->seg[i].R)) {
+            char allowed[96];
+            snprintf(allowed, sizeof allowed, "> %.6g mm, the end-polygon radius of segment %d",
+                     s->seg[i].R, i);
+            return fail_key(sc, err, n, "pipe.radius", allowed,
+                            "%.15g is narrower than the retracted robot", s->pipe_radius);
+        }
     double t0 = now_s(), cut[2] = {NAN, NAN}, lt_lo = NAN, lt_hi = NAN;
     if (sc->n_segments == 2) {
         kc_path a, b;

@@ -6,6 +6,7 @@
  * command line: such settings carry their --set text in the libconfig hook). */
 #include "sim/scene.h"
 
+#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -559,13 +560,6 @@ static int check_crawl(const load_ctx *c, config_t *cfg)
             return fail_at(c, config_setting_get_member(el, "segment"), key, allowed,
                            "%d is not a segment", a->segment);
         }
-        int N = sc->segments[a->segment].N;
-        if (a->count > N) {
-            snprintf(key, sizeof key, "anchors.%d.count", i);
-            snprintf(allowed, sizeof allowed, "1..%d, one anchor per facet at most", N);
-            return fail_at(c, config_setting_get_member(el, "count"), key, allowed,
-                           "%d is more than the segment's %d facets", a->count, N);
-        }
         for (int j = 0; j < i; j++)
             if (sc->anchors[j].segment == a->segment) {
                 snprintf(key, sizeof key, "anchors.%d.segment", i);
@@ -573,19 +567,6 @@ static int check_crawl(const load_ctx *c, config_t *cfg)
                                "one group per segment", "segment %d already has anchors.%d",
                                a->segment, j);
             }
-    }
-    /* the pipe must hold the retracted robot: its end polygons at least */
-    for (int i = 0; i < sc->n_segments && !isnan(sc->pipe_radius); i++) {
-        kc_segment seg;
-        const char *bad;
-        kc_segment_init(&seg, &sc->segments[i], 0, &bad); /* valid: checked above */
-        double R = seg.R;
-        if (!(sc->pipe_radius > R)) {
-            snprintf(allowed, sizeof allowed, "> %.6g mm, the end-polygon radius of segment %d",
-                     R, i);
-            return fail_at(c, config_lookup(cfg, "pipe.radius"), "pipe.radius", allowed,
-                           "%.15g is narrower than the retracted robot", sc->pipe_radius);
-        }
     }
     if (sc->drive_dt > sc->drive_snap_time) {
         snprintf(allowed, sizeof allowed, "<= drive.snap_time = %.6g s", sc->drive_snap_time);
@@ -603,11 +584,33 @@ static int check_crawl(const load_ctx *c, config_t *cfg)
 
 int kc_scene_key_line(const kc_scene *sc, const char *key, char *loc, size_t n)
 {
+    size_t k = strlen(key);
+    for (int i = sc->n_sets - 1; i >= 0; i--) /* the last override of KEY wins */
+        if (!strncmp(sc->sets[i], key, k) && sc->sets[i][k] == '=') {
+            snprintf(loc, n, "--set %s", sc->sets[i]);
+            return 0;
+        }
     config_t cfg;
     config_init(&cfg);
     int line = 0;
+    char path[KEY_MAX * 2];
+    size_t m = 0;
+    for (const char *p = key; *p && m + 4 < sizeof path; p++) { /* "a.0.b" -> "a.[0].b" */
+        int index_start = isdigit((unsigned char)*p) && (p == key || p[-1] == '.');
+        if (index_start)
+            path[m++] = '[';
+        path[m++] = *p;
+        if (isdigit((unsigned char)*p) && (p[1] == '.' || p[1] == '\0')) {
+            const char *q = p;
+            while (q > key && isdigit((unsigned char)q[-1]))
+                q--;
+            if (q == key || q[-1] == '.')
+                path[m++] = ']';
+        }
+    }
+    path[m] = '\0';
     if (config_read_file(&cfg, sc->file) == CONFIG_TRUE) {
-        config_setting_t *s = config_lookup(&cfg, key);
+        config_setting_t *s = config_lookup(&cfg, path);
         line = s ? (int)config_setting_source_line(s) : 0;
     }
     config_destroy(&cfg);
@@ -688,6 +691,8 @@ int kc_scene_load(kc_scene *sc, const char *file, const char *const *sets, int n
     memset(sc, 0, sizeof *sc);
     config_init(&cfg);
     rc = load(&c, &cfg, sets, n_sets);
+    sc->sets = sets;
+    sc->n_sets = n_sets;
     config_destroy(&cfg);
     return rc;
 }

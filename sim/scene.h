@@ -54,6 +54,8 @@ typedef struct {
     double measured_gait;          /* mm per cycle; NAN: not measured */
     double measured_speed;         /* mm/s; NAN: not measured */
     double measured_cycle_time;    /* s; NAN: not measured */
+    const char *const *sets;       /* the overrides given to kc_scene_load (not copied) */
+    int n_sets;
 } kc_scene;
 
 /* Overrides ("--set KEY=VALUE" on the command line, sets[] here):
@@ -74,9 +76,9 @@ typedef struct {
 int kc_scene_load(kc_scene *sc, const char *file, const char *const *sets, int n_sets,
                   char *err, size_t errlen);
 
-/* "FILE:LINE" of KEY (a dotted path as in libconfig, e.g. "drive.lt_min"), or "FILE" when
- * the key is not in the file (a default, or a --set): for errors found after loading.
- * Returns the line, 0 if unknown. */
+/* Where KEY (a dotted path as in libconfig, e.g. "drive.lt_min") was given: "--set KEY=VALUE"
+ * when an override set it, else "FILE:LINE", or "FILE" when the key is not in the file (a
+ * default): for errors found after loading. Returns the line, 0 if none. */
 int kc_scene_key_line(const kc_scene *sc, const char *key, char *loc, size_t n);
 
 /* Schema documentation generated from the one table: plain text for --help, and the

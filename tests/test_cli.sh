@@ -271,7 +271,18 @@ drive.cycle_time=0|drive.cycle_time: 0 is out of range
 EOF_RUN
 run run "$PROTO" --cycles 1 --set drive.lt_min=10 --trace "$T/keep.csv"
 check "failed run leaves the trace untouched" is "$(cat "$T/keep.csv")" "keep me"
-check "failed run: message names the file" has "$T/err" "scenes/prototype.cfg"
+check "failed run: message names the --set" has "$T/err" "--set drive.lt_min=10: drive.lt_min"
+sed 's/^drive = { cycle_time = 6.7; cycles = 10; };/drive = { cycles = 1; lt_min = 10.0; };/' "$PROTO" >"$T/lt.cfg"
+run run "$T/lt.cfg"
+check "lt_min in the file: exits 2" is "$rc" 2
+check "lt_min in the file: message names file and line" has "$T/err" \
+    "$T/lt.cfg:$(grep -n 'lt_min = 10' "$T/lt.cfg" | cut -d: -f1): drive.lt_min: 10 is outside (allowed: [20, 99.2979] mm"
+
+# ---- 11. crawl path stands without the crawl keys: anchors that cannot be designed
+run path "$PROTO" --set segments.1.lambda=0.8 --set segments.1.L0=15 --set segments.0.N=3 --json
+check "path with undesignable anchors exits 0" is "$rc" 0
+check "path with undesignable anchors: a note" has "$T/err" "no anchor radii"
+check "path with undesignable anchors: no anchors in the JSON" jqt "$T/out" 'has("anchors") | not'
 
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -130,7 +130,7 @@ static void test_errors(void)
     const char *s1[] = {"drive.lt_min=10"};
     CHECK(kc_scene_load(&sc, PROTO, s1, 1, err, sizeof err) == KC_OK);
     CHECK(kc_run(&sc, NULL, &r, err, sizeof err) == KC_ESCENE);
-    CHECK(strstr(err, "drive.lt_min") && strstr(err, "allowed") && strstr(err, PROTO));
+    CHECK(strstr(err, "--set drive.lt_min=10: drive.lt_min") && strstr(err, "allowed"));
     kc_run_free(&r);
     const char *s2[] = {"drive.lt_max=150"};
     CHECK(kc_scene_load(&sc, PROTO, s2, 1, err, sizeof err) == KC_OK);
