@@ -5,7 +5,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "model/cycle.h"
 #include "sim/report.h"
@@ -52,11 +51,13 @@ static void usage(FILE *f)
 #undef KC_EXIT_HELP
 }
 
-static double now_s(void)
+
+/* One JSON document on stdout (the document is freed). */
+static void print_json(json_t *doc)
 {
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+    json_dumpf(doc, stdout, JSON_INDENT(2) | JSON_REAL_PRECISION(15));
+    fputc('\n', stdout);
+    json_decref(doc);
 }
 
 /* Options of `path` and `run`; each command accepts the ones named in its `allowed`. */
@@ -143,7 +144,7 @@ static int cmd_path(int argc, char **argv)
     kc_report r = {&sc, seg, {NULL, NULL}, NULL, NULL, NULL, NULL, 0.0};
     int st = KC_OK, rc = EXIT_OK;
     if (want_path) {
-        double t0 = now_s();
+        double t0 = kc_wall_time();
         st = kc_chain_init(&chain, seg, n);
         if (!st && n == 2) {
             st = kc_cycle_trace(&chain, sc.path_step, sc.path_min_jump, &paths[0], &paths[1], &cycle);
@@ -154,7 +155,7 @@ static int cmd_path(int argc, char **argv)
             if (!st)
                 st = kc_path_trace(&chain, KC_COMPRESS, &o, &paths[1]);
         }
-        r.solve_s = now_s() - t0;
+        r.solve_s = kc_wall_time() - t0;
         r.path[0] = &paths[0];
         r.path[1] = &paths[1];
         if (st && r.cycle && cycle.cls == KC_CYCLE_DEGENERATE) {
@@ -199,10 +200,7 @@ static int cmd_path(int argc, char **argv)
     }
     if (!rc) {
         if (a.json) {
-            json_t *doc = kc_report_json(&r);
-            json_dumpf(doc, stdout, JSON_INDENT(2) | JSON_REAL_PRECISION(15));
-            fputc('\n', stdout);
-            json_decref(doc);
+            print_json(kc_report_json(&r));
         } else {
             kc_report_text(&r, stdout);
         }
@@ -258,10 +256,7 @@ static int cmd_run(int argc, char **argv)
     }
     if (!rc) {
         if (a.json) {
-            json_t *doc = kc_run_json(&sc, &r);
-            json_dumpf(doc, stdout, JSON_INDENT(2) | JSON_REAL_PRECISION(15));
-            fputc('\n', stdout);
-            json_decref(doc);
+            print_json(kc_run_json(&sc, &r));
         } else {
             kc_run_text(&sc, &r, stdout);
         }

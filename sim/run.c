@@ -25,7 +25,7 @@ typedef struct {
     double pipe_radius;    /* mm, +inf without a pipe */
 } setup;
 
-static double now_s(void)
+double kc_wall_time(void)
 {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
@@ -124,7 +124,7 @@ static int make_setup(const kc_scene *sc, setup *s, kc_run_result *r, char *err,
             return fail_key(sc, err, n, "pipe.radius", allowed,
                             "%.15g is narrower than the retracted robot", s->pipe_radius);
         }
-    double t0 = now_s(), cut[2] = {NAN, NAN}, lt_lo = NAN, lt_hi = NAN;
+    double t0 = kc_wall_time(), cut[2] = {NAN, NAN}, lt_lo = NAN, lt_hi = NAN;
     if (sc->n_segments == 2) {
         kc_path a, b;
         kc_cycle cy;
@@ -138,13 +138,13 @@ static int make_setup(const kc_scene *sc, setup *s, kc_run_result *r, char *err,
             lt_hi = cy.lt_max;
         }
     }
-    r->t_path = now_s() - t0;
-    t0 = now_s();
+    r->t_path = kc_wall_time() - t0;
+    t0 = kc_wall_time();
     st = kc_scene_anchors(sc, s->seg, cut, s->robot.anc, r->has_anchors, r->bend, r->cutoff,
                           err, n);
     if (st)
         return st;
-    r->t_design = now_s() - t0;
+    r->t_design = kc_wall_time() - t0;
     s->robot.n = sc->n_segments;
     s->robot.seg = s->seg;
     s->robot.tail_fraction = sc->robot_tail_fraction;
@@ -372,7 +372,7 @@ static int simulate(const setup *s, int ode, FILE *trace, kc_cycle_stats *ideal,
 {
     const kc_scene *sc = s->sc;
     int n = sc->n_segments, dir = 1, st;
-    double dt = sc->drive_dt, T = sc->drive_cycle_time, t_kin = 0.0, w0 = now_s();
+    double dt = sc->drive_dt, T = sc->drive_cycle_time, t_kin = 0.0, w0 = kc_wall_time();
     kc_tracker tr;
     kc_path ev;
     memset(&ev, 0, sizeof ev);
@@ -403,7 +403,7 @@ static int simulate(const setup *s, int ode, FILE *trace, kc_cycle_stats *ideal,
     double tau = 0.0, t = 0.0, t_start = 0.0;
     int snap_n = (int)ceil(sc->drive_snap_time / dt - 1e-9), snap_left = 0, snap_k = 0, c = 0;
     while (!st && c < sc->drive_cycles) {
-        double k0 = now_s();
+        double k0 = kc_wall_time();
         int phase;
         if (snap_left > 0) {
             snap_k++;
@@ -448,13 +448,13 @@ static int simulate(const setup *s, int ode, FILE *trace, kc_cycle_stats *ideal,
         }
         t += dt;
         kc_robot_shape(&s->robot, l, &cur);
-        t_kin += now_s() - k0;
+        t_kin += kc_wall_time() - k0;
         for (int k = 0; k < n_lanes && !st; k++) {
             lane *ln = &lanes[k];
-            double e0 = now_s(), head_before = ln->e.x + prev.x_head;
+            double e0 = kc_wall_time(), head_before = ln->e.x + prev.x_head;
             contacts ct;
             st = engine_step(s, &ln->e, lprev, l, &prev, &cur, dt, &ct);
-            ln->wall += now_s() - e0;
+            ln->wall += kc_wall_time() - e0;
             if (st)
                 break;
             lane_step_stats(ln, c, phase, n, head_before, &cur, &ct, dt);
@@ -477,7 +477,7 @@ static int simulate(const setup *s, int ode, FILE *trace, kc_cycle_stats *ideal,
     r->t_kinematics = t_kin;
     r->t_ideal = lanes[0].wall;
     r->t_ode = ode ? lanes[1].wall : 0.0;
-    r->t_simulate = now_s() - w0;
+    r->t_simulate = kc_wall_time() - w0;
     return st;
 }
 

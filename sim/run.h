@@ -13,6 +13,7 @@
 
 #include <stdio.h>
 
+#include "model/anchor.h"
 #include "model/chain.h"
 #include "sim/scene.h"
 
@@ -53,7 +54,6 @@ typedef struct {
  * cycle's cut-offs in chain order, NAN or cut = NULL when there are none). has[], bend[]
  * (rad) and cutoff[] (mm, NAN when the bend was given) per segment. KC_ESCENE with a message
  * naming file, line and key when a bend cannot be designed. */
-#include "model/anchor.h"
 int kc_scene_anchors(const kc_scene *sc, const kc_segment *seg, const double cut[2],
                      kc_anchor_params anc[KC_CHAIN_MAX], int has[KC_CHAIN_MAX],
                      double bend[KC_CHAIN_MAX], double cutoff[KC_CHAIN_MAX], char *err, size_t n);
@@ -63,5 +63,8 @@ int kc_scene_anchors(const kc_scene *sc, const kc_segment *seg, const double cut
  * file, line and key where the input is at fault. */
 int kc_run(const kc_scene *sc, FILE *trace, kc_run_result *r, char *err, size_t errlen);
 void kc_run_free(kc_run_result *r);
+
+/* Monotonic wall clock, s (for the stage timings). */
+double kc_wall_time(void);
 
 #endif
