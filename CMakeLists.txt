@@ -19,7 +19,7 @@ set(KC_SAN_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omi
 option(KC_SANITIZE_TESTS "Also build and run every test under ASan+UBSan" ON)
 
 set(KC_MODEL_SOURCES model/status.c model/kresling.c model/chain.c model/cycle.c model/anchor.c model/gait.c)
-set(KC_SIM_SOURCES sim/scene.c sim/schema.c sim/report.c sim/world.c sim/run.c)
+set(KC_SIM_SOURCES sim/scene.c sim/schema.c sim/report.c sim/world.c sim/drive.c sim/run.c)
 
 # kc_add_libs(SUFFIX FLAGS...): the model and sim libraries, once per build flavour.
 function(kc_add_libs suffix)

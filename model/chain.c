@@ -132,6 +132,32 @@ static double seg_inverse(const kc_segment *s, int k, double F)
     return root_bracketed(inv_fn, &ctx, a, b);
 }
 
+/* K E'(l) = F on [lo, hi], where K E' - F changes sign (f_lo: its value at lo): Newton with
+ * the analytic stiffness from x, bisection whenever a step leaves the bracket; to 2 eps.
+ * One energy evaluation per iteration (E' and E'' together), 3 to 5 from a near start. */
+static double root_newton(const kc_segment *s, double F, double lo, double f_lo, double hi,
+                          double x)
+{
+    for (int it = 0; it < 200; it++) {
+        double dE, d2E;
+        kc_energy(s, x, NULL, &dE, &d2E);
+        double f = s->p.K * dE - F, fp = s->p.K * d2E;
+        if (f == 0.0 || !isfinite(f))
+            return f == 0.0 ? x : root_bracketed(inv_fn, &(inv_ctx){s, F}, lo, hi);
+        if ((f < 0.0) == (f_lo < 0.0))
+            lo = x;
+        else
+            hi = x;
+        double xn = x - f / fp;
+        if (!(xn > fmin(lo, hi) && xn < fmax(lo, hi)))
+            xn = 0.5 * (lo + hi);
+        if (fabs(xn - x) <= 2.0 * DBL_EPSILON * fabs(x) || xn == lo || xn == hi)
+            return xn;
+        x = xn;
+    }
+    return x;
+}
+
 /* seg_inverse from a nearby length: a bracket grown from `hint` (the previous solution, when
  * F has moved a little) keeps Brent to a few iterations; the whole interval otherwise. */
 static double seg_inverse_near(const kc_segment *s, int k, double F, double hint)
@@ -153,7 +179,7 @@ static double seg_inverse_near(const kc_segment *s, int k, double F, double hint
             break;
         double fx = inv_fn(x, &ctx);
         if ((fx < 0.0) != (f0 < 0.0))
-            return root_bracketed(inv_fn, &ctx, fmin(hint, x), fmax(hint, x));
+            return root_newton(s, F, hint, f0, x, fmin(fmax(hint - f0 / h, fmin(hint, x)), fmax(hint, x)));
     }
     return seg_inverse(s, k, F);
 }
@@ -966,6 +992,36 @@ static int advance_from_stops(trk *t, kc_path *p, int d)
     return settle(t, p, KC_JUMP_RELEASE, &before, released);
 }
 
+/* l_t(s) = x->target on [lo, hi] (bracketed; f_lo = l_t(lo) - target): Newton with the
+ * slope d l_t / d s = 1 + h_L sum 1 / h_i, bisection whenever a step leaves the bracket. */
+static double lt_newton(trk *t, lt_ctx *x, double lo, double f_lo, double hi, double s)
+{
+    const kc_chain *c = t->c;
+    int L = t->leader;
+    for (int it = 0; it < 200; it++) {
+        double f = trk_set(t, s) - x->target;
+        if (f == 0.0)
+            return s;
+        if (!isfinite(f))
+            return root_bracketed(lt_fn, x, lo, hi);
+        if ((f < 0.0) == (f_lo < 0.0))
+            lo = s;
+        else
+            hi = s;
+        double sum = 0.0;
+        for (int i = 0; i < c->n; i++)
+            if (!t->stop[i] && i != L)
+                sum += 1.0 / seg_h(&c->seg[i], t->l[i]);
+        double sn = s - f / (1.0 + seg_h(&c->seg[L], s) * sum);
+        if (!(sn > fmin(lo, hi) && sn < fmax(lo, hi)))
+            sn = 0.5 * (lo + hi);
+        if (fabs(sn - s) <= 2.0 * DBL_EPSILON * fabs(s) || sn == lo || sn == hi)
+            return sn;
+        s = sn;
+    }
+    return s;
+}
+
 /* The leader length in [s0, s_ev] where l_t = x->target (it is bracketed there), s0 being
  * the current state: first in a narrow bracket around the Newton step (d l_t / d s from the
  * stiffnesses), which keeps the other segments' inverses near their previous solutions; the
@@ -985,7 +1041,7 @@ static double solve_target(trk *t, lt_ctx *x, double s0, double s_ev)
             if ((sb - s0) * (s_ev - sb) <= 0.0)
                 break;
             if ((lt_fn(sb, x) < 0.0) != (f0 < 0.0))
-                return root_bracketed(lt_fn, x, s0, sb);
+                return lt_newton(t, x, s0, f0, sb, guess);
         }
     return root_bracketed(lt_fn, x, s0, s_ev);
 }

@@ -141,21 +141,26 @@ static int cmd_path(int argc, char **argv)
     kc_path paths[2];
     kc_cycle cycle;
     memset(paths, 0, sizeof paths);
-    kc_report r = {&sc, seg, {NULL, NULL}, NULL, NULL, NULL, NULL, 0.0};
+    static kc_report r;
+    r = (kc_report){&sc, seg, {NULL, NULL}, NULL, NULL, NULL, NULL, {0}};
     int st = KC_OK, rc = EXIT_OK;
+    /* the paths are sampled every path.step only for the CSV; otherwise event to event */
+    double step = a.csv ? sc.path_step : 0.0;
     if (want_path) {
         double t0 = kc_wall_time();
         st = kc_chain_init(&chain, seg, n);
         if (!st && n == 2) {
-            st = kc_cycle_trace(&chain, sc.path_step, sc.path_min_jump, &paths[0], &paths[1], &cycle);
+            st = kc_cycle_trace(&chain, step, sc.path_min_jump, &paths[0], &paths[1], &cycle);
             r.cycle = &cycle;
         } else if (!st) {
-            kc_path_opts o = {1, sc.path_step, 0, NULL};
+            kc_path_opts o = {1, step, 0, NULL};
             st = kc_path_trace(&chain, KC_STRETCH, &o, &paths[0]);
             if (!st)
                 st = kc_path_trace(&chain, KC_COMPRESS, &o, &paths[1]);
         }
-        r.solve_s = kc_wall_time() - t0;
+        kc_stage_ran(&r.stages, "paths", kc_wall_time() - t0);
+        if (!a.csv)
+            kc_stage_skipped(&r.stages, "samples", "no --csv: paths traced event to event");
         r.path[0] = &paths[0];
         r.path[1] = &paths[1];
         if (st && r.cycle && cycle.cls == KC_CYCLE_DEGENERATE) {
@@ -173,8 +178,10 @@ static int cmd_path(int argc, char **argv)
     static kc_anchor_params anc[KC_CHAIN_MAX];
     static double bend[KC_CHAIN_MAX], cutoff[KC_CHAIN_MAX];
     int has[KC_CHAIN_MAX];
+    if (!rc && want_path && sc.n_anchors == 0)
+        kc_stage_skipped(&r.stages, "anchors", "the scene has no anchors");
     if (!rc && want_path && sc.n_anchors > 0) {
-        double cut[2] = {NAN, NAN};
+        double t0 = kc_wall_time(), cut[2] = {NAN, NAN};
         if (r.cycle && cycle.cls == KC_CYCLE_VALID) {
             cut[cycle.seg_I] = cycle.cutoff[0];
             cut[cycle.seg_II] = cycle.cutoff[1];
@@ -187,17 +194,26 @@ static int cmd_path(int argc, char **argv)
             r.bend = bend;
             r.cutoff = cutoff;
         }
+        kc_stage_ran(&r.stages, "anchors", kc_wall_time() - t0);
     }
+    double t_out = kc_wall_time();
     if (!rc && a.csv &&
         (want_path ? kc_write_path_csv(&r, a.csv, err, sizeof err)
                    : kc_write_segment_csv(&r, a.csv, err, sizeof err))) {
         fprintf(stderr, "crawl: %s\n", err);
         rc = EXIT_SOLVER;
     }
+    if (a.csv)
+        kc_stage_ran(&r.stages, "csv", kc_wall_time() - t_out);
+    t_out = kc_wall_time();
     if (!rc && a.landscape && kc_write_landscape_csv(&r, &chain, a.landscape, err, sizeof err)) {
         fprintf(stderr, "crawl: %s\n", err);
         rc = EXIT_SOLVER;
     }
+    if (a.landscape)
+        kc_stage_ran(&r.stages, "landscape", kc_wall_time() - t_out);
+    else if (want_path && n == 2)
+        kc_stage_skipped(&r.stages, "landscape", "no --landscape");
     if (!rc) {
         if (a.json) {
             print_json(kc_report_json(&r));

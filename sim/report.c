@@ -173,6 +173,19 @@ static json_t *cycle_json(const kc_report *r)
     return o;
 }
 
+void kc_stages_json(json_t *root, const kc_stages *st)
+{
+    json_t *ran = json_array(), *skip = json_array();
+    for (int k = 0; k < st->n; k++)
+        json_array_append_new(ran, json_pack("{s:s, s:o}", "name", st->name[k], "seconds",
+                                             num(st->seconds[k])));
+    for (int k = 0; k < st->n_skipped; k++)
+        json_array_append_new(skip, json_pack("{s:s, s:s}", "name", st->skipped[k], "why",
+                                              st->why[k]));
+    json_object_set_new(root, "stages", ran);
+    json_object_set_new(root, "skipped", skip);
+}
+
 json_t *kc_report_json(const kc_report *r)
 {
     const kc_scene *sc = r->scene;
@@ -229,7 +242,7 @@ json_t *kc_report_json(const kc_report *r)
                                        : num(kc_anchor_radius(&r->seg[i], &r->anc[i], r->cutoff[i]))));
         json_object_set_new(root, "anchors", anc);
     }
-    json_object_set_new(root, "timing", json_pack("{s:o}", "solve_s", num(r->solve_s)));
+    kc_stages_json(root, &r->stages);
     return root;
 }
 
@@ -469,17 +482,10 @@ json_t *kc_run_json(const kc_scene *sc, const kc_run_result *r)
                       "speed", num(rel_error(r->speed, sc->measured_speed)), "cycle_time",
                       num(rel_error(r->cycle_time, sc->measured_cycle_time))));
     }
-    json_t *stages = json_array();
-    json_array_append_new(stages, json_pack("{s:s, s:o}", "name", "path", "seconds", num(r->t_path)));
-    json_array_append_new(stages,
-                          json_pack("{s:s, s:o}", "name", "anchor_design", "seconds", num(r->t_design)));
-    json_array_append_new(stages,
-                          json_pack("{s:s, s:o}", "name", "kinematics", "seconds", num(r->t_kinematics)));
-    json_array_append_new(stages, json_pack("{s:s, s:o}", "name", "analytic", "seconds", num(r->t_ideal)));
-    if (r->ode)
-        json_array_append_new(stages, json_pack("{s:s, s:o}", "name", "ode", "seconds", num(r->t_ode)));
-    json_object_set_new(root, "stages", stages);
+    kc_stages_json(root, &r->stages);
     json_object_set_new(root, "steps", json_integer(r->steps));
+    json_object_set_new(root, "steps_analytic", json_integer(r->steps_ideal));
+    json_object_set_new(root, "kinematic_cycles", json_integer(r->kin_cycles));
     return root;
 }
 
@@ -513,11 +519,11 @@ void kc_run_text(const kc_scene *sc, const kc_run_result *r, FILE *f)
         if (r->has_anchors[g])
             fprintf(f, "  slip per cycle, segment %d anchors: %.4f mm along, %.4f mm around\n", g,
                     r->slip_axial[g], r->slip_circ[g]);
-    fprintf(f, "  stages: path %.4f s, anchor design %.4f s, kinematics %.4f s, analytic %.4f s",
-            r->t_path, r->t_design, r->t_kinematics, r->t_ideal);
-    if (r->ode)
-        fprintf(f, ", ode %.4f s", r->t_ode);
-    fprintf(f, " (%ld steps)\n", r->steps);
+    fprintf(f, "  stages:");
+    for (int k = 0; k < r->stages.n; k++)
+        fprintf(f, "%s %s %.4f s", k ? "," : "", r->stages.name[k], r->stages.seconds[k]);
+    fprintf(f, " (%ld steps; kinematics of %ld cycle%s computed, the rest replayed)\n", r->steps,
+            r->kin_cycles, r->kin_cycles == 1 ? "" : "s");
 }
 
 int kc_write_cycles_csv(const kc_scene *sc, const kc_run_result *r, const char *file, char *err,

@@ -11,6 +11,7 @@
 
 #include "model/anchor.h"
 #include "model/cycle.h"
+#include "sim/run.h"
 #include "sim/scene.h"
 
 typedef struct {
@@ -20,8 +21,11 @@ typedef struct {
     const kc_cycle *cycle;    /* two segments only, else NULL */
     const kc_anchor_params *anc; /* per segment (count 0: none), or NULL */
     const double *bend, *cutoff; /* per segment: rad, mm (NAN: bend given) */
-    double solve_s;           /* wall time of the path solution, s */
+    kc_stages stages;         /* what ran (and how long), what was skipped */
 } kc_report;
+
+/* Add "stages": [{name, seconds}] and "skipped": [{name, why}] to a JSON document. */
+void kc_stages_json(json_t *root, const kc_stages *st);
 
 json_t *kc_report_json(const kc_report *r);
 void kc_report_text(const kc_report *r, FILE *f);
@@ -35,7 +39,6 @@ int kc_write_landscape_csv(const kc_report *r, const kc_chain *c, const char *fi
                            size_t errlen);
 
 /* Outputs of `crawl run`: JSON document, readable summary, per-cycle CSV. */
-#include "sim/run.h"
 json_t *kc_run_json(const kc_scene *sc, const kc_run_result *r);
 void kc_run_text(const kc_scene *sc, const kc_run_result *r, FILE *f);
 int kc_write_cycles_csv(const kc_scene *sc, const kc_run_result *r, const char *file, char *err,

@@ -12,6 +12,7 @@
 
 #include "model/cycle.h"
 #include "model/gait.h"
+#include "sim/drive.h"
 #include "sim/world.h"
 
 #define DEG (M_PI / 180.0)
@@ -30,6 +31,22 @@ double kc_wall_time(void)
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+void kc_stage_ran(kc_stages *st, const char *name, double seconds)
+{
+    if (st->n < KC_MAX_STAGES) {
+        st->name[st->n] = name;
+        st->seconds[st->n++] = seconds;
+    }
+}
+
+void kc_stage_skipped(kc_stages *st, const char *name, const char *why)
+{
+    if (st->n_skipped < KC_MAX_STAGES) {
+        st->skipped[st->n_skipped] = name;
+        st->why[st->n_skipped++] = why;
+    }
 }
 
 /* err = "LOCATION: KEY: problem (allowed: ALLOWED)", LOCATION = FILE:LINE of KEY. */
@@ -138,13 +155,16 @@ static int make_setup(const kc_scene *sc, setup *s, kc_run_result *r, char *err,
             lt_hi = cy.lt_max;
         }
     }
-    r->t_path = kc_wall_time() - t0;
+    kc_stage_ran(&r->stages, "path", kc_wall_time() - t0);
     t0 = kc_wall_time();
     st = kc_scene_anchors(sc, s->seg, cut, s->robot.anc, r->has_anchors, r->bend, r->cutoff,
                           err, n);
     if (st)
         return st;
-    r->t_design = kc_wall_time() - t0;
+    if (sc->n_anchors > 0)
+        kc_stage_ran(&r->stages, "anchor_design", kc_wall_time() - t0);
+    else
+        kc_stage_skipped(&r->stages, "anchor_design", "the scene has no anchors");
     s->robot.n = sc->n_segments;
     s->robot.seg = s->seg;
     s->robot.tail_fraction = sc->robot_tail_fraction;
@@ -168,36 +188,17 @@ static int make_setup(const kc_scene *sc, setup *s, kc_run_result *r, char *err,
     return KC_OK;
 }
 
-/* Triangle drive: l_t at drive time tau (s) and the direction (+1 stretch, -1 compress). */
-static double drive_lt(const setup *s, double tau, int *dir)
-{
-    double T = s->sc->drive_cycle_time, u = fmod(tau, T) / T, d = s->lt_max - s->lt_min;
-    if (u < 0.5) {
-        *dir = 1;
-        return s->lt_min + d * 2.0 * u;
-    }
-    *dir = -1;
-    return s->lt_max - d * (2.0 * u - 1.0);
-}
-
-/* The drive time in the half period containing tau at which l_t = lt. */
-static double drive_time_at(const setup *s, double tau, int dir, double lt)
-{
-    double T = s->sc->drive_cycle_time, d = s->lt_max - s->lt_min;
-    double base = floor(tau / T) * T;
-    double u = dir > 0 ? (lt - s->lt_min) / (2.0 * d) : 0.5 + (s->lt_max - lt) / (2.0 * d);
-    return base + u * T;
-}
-
 typedef struct {
     kc_world *w;
     double x, theta; /* mm, rad: rigid pose of the robot frame */
+    double dt;       /* s, the world's current step */
 } engine;
 
 static int engine_start(const setup *s, int ode, int n_tips, engine *e)
 {
     e->w = NULL;
     e->x = e->theta = 0.0;
+    e->dt = s->sc->drive_dt;
     if (!ode)
         return KC_OK;
     const kc_scene *sc = s->sc;
@@ -207,7 +208,7 @@ static int engine_start(const setup *s, int ode, int n_tips, engine *e)
                       {-sc->gravity * sin(sc->pipe_incline * DEG),
                        -sc->gravity * cos(sc->pipe_incline * DEG), 0.0},
                       m, 0.5 * m * (f * Rt * Rt + (1.0 - f) * Rh * Rh), sc->foam_stiffness,
-                      sc->foam_damping, sc->drive_dt, strcmp(sc->dynamics, "quasi_static") == 0,
+                      sc->foam_damping, e->dt, strcmp(sc->dynamics, "quasi_static") == 0,
                       n_tips};
     int st;
     e->w = kc_world_create(&d, &st);
@@ -220,16 +221,26 @@ typedef struct {
     double normal[KC_CHAIN_MAX], friction[KC_CHAIN_MAX]; /* N, summed over the tips */
     double slip[KC_CHAIN_MAX], slip_circ[KC_CHAIN_MAX];  /* mm/s, mean over touching tips */
     int holder;                                           /* segment holding, -1 */
+    int calm;             /* every touching tip stuck (ode; the analytic engine: always) */
 } contacts;
 
-static int engine_step(const setup *s, engine *e, const double *lprev, const double *lcur,
-                       const kc_shape *prev, const kc_shape *cur, double dt, contacts *c)
+/* Tip speed below which a tip holds: 1e-3 of the drive's l_t speed. */
+static double hold_tol(const setup *s)
 {
+    return 1e-3 * 2.0 * (s->lt_max - s->lt_min) / s->sc->drive_cycle_time;
+}
+
+/* Advance the engine from frame a to frame b over dt. */
+static int engine_step(const setup *s, engine *e, const kc_frame *a, const kc_frame *b,
+                       double dt, contacts *c)
+{
+    const kc_shape *prev = &a->shape, *cur = &b->shape;
     memset(c, 0, sizeof *c);
+    c->calm = 1;
     int touching[KC_CHAIN_MAX] = {0};
     if (!e->w) { /* the ideal gait */
         double x0 = e->x, th0 = e->theta;
-        kc_ideal_advance(&s->robot, lprev, lcur, prev, cur, s->pipe_radius, &e->x, &e->theta,
+        kc_ideal_advance(&s->robot, a->l, b->l, prev, cur, s->pipe_radius, &e->x, &e->theta,
                          &c->holder);
         for (int t = 0; t < cur->n_tips; t++) {
             int g = cur->group[t];
@@ -246,6 +257,8 @@ static int engine_step(const setup *s, engine *e, const double *lprev, const dou
             c->slip_circ[g] += fabs(va);
         }
     } else {
+        if (dt != e->dt)
+            kc_world_set_dt(e->w, e->dt = dt);
         for (int t = 0; t < cur->n_tips; t++) {
             double p[3] = {cur->x[t], cur->radius[t] * cos(cur->angle[t]),
                            cur->radius[t] * sin(cur->angle[t])};
@@ -259,8 +272,7 @@ static int engine_step(const setup *s, engine *e, const double *lprev, const dou
         if (st)
             return st;
         kc_world_pose(e->w, &e->x, &e->theta);
-        double hold_tol = 1e-3 * 2.0 * (s->lt_max - s->lt_min) / s->sc->drive_cycle_time;
-        double best = 0.0;
+        double tol = hold_tol(s), best = 0.0;
         c->holder = -1;
         for (int t = 0; t < cur->n_tips; t++) {
             kc_tip_state ts;
@@ -274,9 +286,11 @@ static int engine_step(const setup *s, engine *e, const double *lprev, const dou
             c->friction[g] += ts.friction_axial;
             c->slip[g] += fabs(ts.slip_axial);
             c->slip_circ[g] += fabs(ts.slip_circ);
+            if (fabs(ts.slip_axial) > tol || fabs(ts.slip_circ) > tol)
+                c->calm = 0;
         }
         for (int g = 0; g < KC_CHAIN_MAX; g++)
-            if (touching[g] && c->slip[g] / touching[g] <= hold_tol && c->normal[g] > best) {
+            if (touching[g] && c->slip[g] / touching[g] <= tol && c->normal[g] > best) {
                 best = c->normal[g];
                 c->holder = g;
             }
@@ -303,17 +317,18 @@ static void trace_header(FILE *f, const setup *s)
     fprintf(f, "\n");
 }
 
-static void trace_row(FILE *f, const setup *s, double t, int phase, double lt, const double *l,
-                      const kc_shape *sh, const engine *e, const contacts *c)
+static void trace_row(FILE *f, const setup *s, double t, const kc_frame *fr, const engine *e,
+                      const contacts *c)
 {
     static const char *const names[4] = {"I", "II", "III", "IV"};
+    const kc_shape *sh = &fr->shape;
     int n = s->sc->n_segments;
     double ra[KC_CHAIN_MAX] = {0};
     for (int k = 0; k < sh->n_tips; k++)
         ra[sh->group[k]] = fmax(ra[sh->group[k]], sh->radius[k]);
-    fprintf(f, "%.6f,%s,%.9g", t, names[phase], lt);
+    fprintf(f, "%.6f,%s,%.9g", t, names[fr->phase], fr->lt);
     for (int i = 0; i < n; i++)
-        fprintf(f, ",%.9g", l[i]);
+        fprintf(f, ",%.9g", fr->l[i]);
     for (int i = 0; i < n; i++)
         fprintf(f, ",%.9g", ra[i]);
     fprintf(f, ",%.9g,%.9g,%.9g", e->x + sh->x_tail, e->x + sh->x_head, e->theta);
@@ -323,34 +338,54 @@ static void trace_row(FILE *f, const setup *s, double t, int phase, double lt, c
     fprintf(f, "\n");
 }
 
-/* One engine's pose and per-cycle bookkeeping. */
+/* One engine through all cycles on its own kinematic sequence. */
 typedef struct {
+    const setup *s;
     engine e;
+    kc_drive drv;
+    kc_frame fr[3];       /* the last frame stepped to, a pending one, the next one */
     kc_cycle_stats *cyc;
-    double head0, tail0; /* mm, world positions at the start of the cycle */
-    int hold[4][KC_CHAIN_MAX + 1];
-    double wall;         /* s, wall time in engine_step */
+    int c;                /* current cycle */
+    double t, t_start;    /* s: simulated time, start of the current cycle */
+    double head0, tail0;  /* mm, world positions at the start of the cycle */
+    double hold[4][KC_CHAIN_MAX + 1]; /* s held per phase and holder (+1) */
+    double wall;          /* s, wall time in engine_step */
+    double wall_trace;    /* s, wall time writing the trace */
+    long steps;
+    FILE *trace;
 } lane;
 
-static void lane_step_stats(lane *ln, int c, int phase, int n, double head_before,
-                            const kc_shape *cur, const contacts *ct, double dt)
+/* Step from frame a to frame b (dt = the time between them): stats, trace, cycle end. */
+static int lane_step(lane *ln, const kc_frame *a, const kc_frame *b, double dt, int *calm)
 {
-    kc_cycle_stats *cs = &ln->cyc[c];
-    double head = ln->e.x + cur->x_head;
-    if (phase == 3 && head < head_before)
+    const setup *s = ln->s;
+    int n = s->sc->n_segments;
+    double head_before = ln->e.x + a->shape.x_head, w0 = kc_wall_time();
+    contacts ct;
+    int st = engine_step(s, &ln->e, a, b, dt, &ct);
+    ln->wall += kc_wall_time() - w0;
+    if (st)
+        return st;
+    ln->steps++;
+    ln->t += dt;
+    *calm = ct.calm;
+    kc_cycle_stats *cs = &ln->cyc[ln->c];
+    double head = ln->e.x + b->shape.x_head, tail = ln->e.x + b->shape.x_tail;
+    if (b->phase == 3 && head < head_before)
         cs->backward += head_before - head;
     for (int g = 0; g < n; g++) {
-        cs->slip_axial[g] += ct->slip[g] * dt;
-        cs->slip_circ[g] += ct->slip_circ[g] * dt;
+        cs->slip_axial[g] += ct.slip[g] * dt;
+        cs->slip_circ[g] += ct.slip_circ[g] * dt;
     }
-    ln->hold[phase][ct->holder + 1]++;
-}
-
-static void lane_end_cycle(lane *ln, int c, int n, const kc_shape *cur, double time)
-{
-    kc_cycle_stats *cs = &ln->cyc[c];
-    double head = ln->e.x + cur->x_head, tail = ln->e.x + cur->x_tail;
-    cs->time = time;
+    ln->hold[b->phase][ct.holder + 1] += dt;
+    if (ln->trace) {
+        double t0 = kc_wall_time();
+        trace_row(ln->trace, s, ln->t, b, &ln->e, &ct);
+        ln->wall_trace += kc_wall_time() - t0;
+    }
+    if (!b->cycle_end)
+        return KC_OK;
+    cs->time = ln->t - ln->t_start;
     cs->gait = head - ln->head0;
     cs->tail = tail - ln->tail0;
     for (int p = 0; p < 4; p++) {
@@ -363,121 +398,71 @@ static void lane_end_cycle(lane *ln, int c, int n, const kc_shape *cur, double t
     memset(ln->hold, 0, sizeof ln->hold);
     ln->head0 = head;
     ln->tail0 = tail;
+    ln->t_start = ln->t;
+    ln->c++;
+    return KC_OK;
 }
 
-/* Both engines through all cycles on one kinematic sequence: the analytic engine into
- * ideal[], the ODE engine (when ode) into cyc[]; the trace follows the engine that counts. */
-static int simulate(const setup *s, int ode, FILE *trace, kc_cycle_stats *ideal,
-                    kc_cycle_stats *cyc, kc_run_result *r)
+/* Run one engine (ode or analytic) for all cycles into cyc[]. The analytic engine steps by
+ * drive.dt_max (its result does not depend on the step, see model/gait.h); the ode engine
+ * by drive.dt, merging consecutive steps up to drive.dt_max in quasi-static mode while
+ * every touching tip sticks, no jump is under way and no tip comes or goes. */
+static int run_lane(const setup *s, int ode, FILE *trace, kc_cycle_stats *cyc, lane *ln)
 {
     const kc_scene *sc = s->sc;
-    int n = sc->n_segments, dir = 1, st;
-    double dt = sc->drive_dt, T = sc->drive_cycle_time, t_kin = 0.0, w0 = kc_wall_time();
-    kc_tracker tr;
-    kc_path ev;
-    memset(&ev, 0, sizeof ev);
-    kc_tracker_start(&tr, &s->chain, KC_STRETCH);
-    st = kc_tracker_move(&tr, s->lt_min, NULL);
+    memset(ln, 0, sizeof *ln);
+    ln->s = s;
+    ln->cyc = cyc;
+    ln->trace = trace;
+    int snap_steps = (int)ceil(sc->drive_snap_time / sc->drive_dt - 1e-9);
+    kc_drive_def dd = {&s->chain, &s->robot, s->lt_min, s->lt_max, sc->drive_cycle_time,
+                       sc->drive_snap_time, snap_steps > 0 ? snap_steps : 1,
+                       ode ? sc->drive_dt : fmax(sc->drive_dt, sc->drive_dt_max), s->pipe_radius};
+    int st = kc_drive_init(&ln->drv, &dd);
     if (st)
         return st;
-    kc_sample smp;
-    kc_tracker_sample(&tr, &smp);
-    double l[KC_CHAIN_MAX], lprev[KC_CHAIN_MAX], sb[KC_CHAIN_MAX], sa[KC_CHAIN_MAX], lt = smp.lt;
-    memcpy(l, smp.l, sizeof l);
-    memcpy(lprev, smp.l, sizeof lprev);
-    kc_shape prev, cur;
-    kc_robot_shape(&s->robot, l, &prev);
-    lane lanes[2];
-    int n_lanes = ode ? 2 : 1;
-    memset(lanes, 0, sizeof lanes);
-    lanes[0].cyc = ideal;
-    lanes[1].cyc = cyc;
-    for (int k = 0; k < n_lanes && !st; k++) {
-        st = engine_start(s, k == 1, prev.n_tips, &lanes[k].e);
-        lanes[k].head0 = prev.x_head;
-        lanes[k].tail0 = prev.x_tail;
-    }
-    lane *shown = &lanes[n_lanes - 1];
+    kc_frame *prev = &ln->fr[0], *pend = NULL;
+    kc_drive_first(&ln->drv, prev);
+    st = engine_start(s, ode, prev->shape.n_tips, &ln->e);
+    ln->head0 = prev->shape.x_head;
+    ln->tail0 = prev->shape.x_tail;
     if (!st && trace)
         trace_header(trace, s);
-    double tau = 0.0, t = 0.0, t_start = 0.0;
-    int snap_n = (int)ceil(sc->drive_snap_time / dt - 1e-9), snap_left = 0, snap_k = 0, c = 0;
-    while (!st && c < sc->drive_cycles) {
-        double k0 = kc_wall_time();
-        int phase;
-        if (snap_left > 0) {
-            snap_k++;
-            snap_left--;
-            phase = dir > 0 ? 1 : 3;
-        } else {
-            int d;
-            /* the last step of a cycle ends exactly on the cycle boundary */
-            double step = fmin(dt, (c + 1) * T - tau);
-            if (!(step > 1e-9 * T))
-                step = dt;
-            double target = drive_lt(s, tau + step, &d);
-            st = kc_tracker_move(&tr, target, &ev);
-            if (st)
-                break;
-            dir = d;
-            if (ev.n_jumps > 0) { /* hold l_t at the jump; the lengths snap over snap_time */
-                const kc_jump *J = &ev.jumps[0];
-                st = kc_tracker_move(&tr, J->lt, NULL); /* back along the landed branch */
-                if (st)
-                    break;
-                memcpy(sb, J->before.l, sizeof sb);
-                memcpy(sa, J->after.l, sizeof sa);
-                tau = drive_time_at(s, tau + 0.5 * step, dir, J->lt);
-                lt = J->lt;
-                snap_k = 1;
-                snap_left = snap_n - 1;
-                phase = dir > 0 ? 1 : 3;
-            } else {
-                tau += step;
-                phase = dir > 0 ? 0 : 2;
+    int merge = ode && strcmp(sc->dynamics, "quasi_static") == 0 && sc->drive_dt_max > sc->drive_dt;
+    int free_fall = sc->gravity > 0 && sin(sc->pipe_incline * DEG) != 0.0;
+    double pend_dt = 0.0, dt_max = fmax(sc->drive_dt, sc->drive_dt_max) * (1.0 + 1e-9);
+    int calm = 0;
+    while (!st && ln->c < sc->drive_cycles) {
+        kc_frame *next = &ln->fr[0];
+        while (next == prev || next == pend)
+            next++;
+        if ((st = kc_drive_next(&ln->drv, next)))
+            break;
+        /* a calm stretch is stepped at once: nothing snaps, the contacts stay the same */
+        int mergeable = merge && calm && (next->phase == 0 || next->phase == 2) &&
+                        next->touch == prev->touch && (prev->touch || !free_fall);
+        if (pend) {
+            if (mergeable && !next->cycle_end && pend_dt + next->dt <= dt_max) {
+                pend_dt += next->dt;
+                pend = next;
+                continue;
             }
-        }
-        if (phase == 1 || phase == 3) {
-            double f = (double)snap_k / snap_n;
-            for (int i = 0; i < n; i++)
-                l[i] = sb[i] + f * (sa[i] - sb[i]);
-        } else {
-            kc_tracker_sample(&tr, &smp);
-            memcpy(l, smp.l, sizeof l);
-            lt = smp.lt;
-        }
-        t += dt;
-        kc_robot_shape(&s->robot, l, &cur);
-        t_kin += kc_wall_time() - k0;
-        for (int k = 0; k < n_lanes && !st; k++) {
-            lane *ln = &lanes[k];
-            double e0 = kc_wall_time(), head_before = ln->e.x + prev.x_head;
-            contacts ct;
-            st = engine_step(s, &ln->e, lprev, l, &prev, &cur, dt, &ct);
-            ln->wall += kc_wall_time() - e0;
-            if (st)
+            if ((st = lane_step(ln, prev, pend, pend_dt, &calm)))
                 break;
-            lane_step_stats(ln, c, phase, n, head_before, &cur, &ct, dt);
-            if (trace && ln == shown)
-                trace_row(trace, s, t, phase, lt, l, &cur, &ln->e, &ct);
+            prev = pend;
+            pend = NULL;
+            mergeable = mergeable && calm;
         }
-        memcpy(lprev, l, sizeof lprev);
-        r->steps++;
-        prev = cur;
-        if (!st && snap_left == 0 && tau >= (c + 1) * T - 1e-9 * T) { /* the cycle ends */
-            for (int k = 0; k < n_lanes; k++)
-                lane_end_cycle(&lanes[k], c, n, &cur, t - t_start);
-            t_start = t;
-            c++;
+        if (mergeable && !next->cycle_end) {
+            pend = next;
+            pend_dt = next->dt;
+            continue;
         }
+        st = lane_step(ln, prev, next, next->dt, &calm);
+        prev = next;
     }
-    kc_path_free(&ev);
-    for (int k = 0; k < n_lanes; k++)
-        kc_world_destroy(lanes[k].e.w);
-    r->t_kinematics = t_kin;
-    r->t_ideal = lanes[0].wall;
-    r->t_ode = ode ? lanes[1].wall : 0.0;
-    r->t_simulate = kc_wall_time() - w0;
+    kc_world_destroy(ln->e.w);
+    kc_drive_free(&ln->drv);
     return st;
 }
 
@@ -507,9 +492,33 @@ int kc_run(const kc_scene *sc, FILE *trace, kc_run_result *r, char *err, size_t 
     }
     /* the ode engine needs a pipe; without one nothing can touch and ODE is not started */
     r->ode = strcmp(sc->engine, "ode") == 0 && isfinite(s.pipe_radius);
-    st = simulate(&s, r->ode, trace, ideal, r->cycle, r);
+    lane *ln = calloc(2, sizeof *ln); /* large: frame buffers */
+    if (!ln) {
+        free(ideal);
+        snprintf(err, errlen, "out of memory");
+        return KC_ENOMEM;
+    }
+    st = run_lane(&s, 0, r->ode ? NULL : trace, ideal, &ln[0]);
+    if (!st && r->ode)
+        st = run_lane(&s, 1, trace, r->cycle, &ln[1]);
     if (!st && !r->ode)
         memcpy(r->cycle, ideal, (size_t)nc * sizeof *ideal);
+    const lane *shown = &ln[r->ode];
+    kc_stage_ran(&r->stages, "kinematics", ln[0].drv.wall + (r->ode ? ln[1].drv.wall : 0.0));
+    kc_stage_ran(&r->stages, "analytic", ln[0].wall);
+    if (r->ode)
+        kc_stage_ran(&r->stages, "ode", ln[1].wall);
+    else
+        kc_stage_skipped(&r->stages, "ode", isfinite(s.pipe_radius) ? "engine = \"analytic\""
+                                                                     : "no pipe.radius");
+    if (trace)
+        kc_stage_ran(&r->stages, "trace", shown->wall_trace);
+    else
+        kc_stage_skipped(&r->stages, "trace", "no trace asked for");
+    r->steps = shown->steps;
+    r->steps_ideal = ln[0].steps;
+    r->kin_cycles = shown->drv.cycles_computed;
+    free(ln);
     if (st) {
         free(ideal);
         snprintf(err, errlen, "%s: the crawl simulation failed: %s", sc->file, kc_strerror(st));

@@ -19,6 +19,18 @@
 
 #define KC_RUN_MAX_CYCLES 100000
 
+/* The pipeline stages that ran, with their wall times, and those skipped, with why; for the
+ * `stages` and `skipped` fields of the JSON outputs. Names and reasons are static strings. */
+#define KC_MAX_STAGES 8
+typedef struct {
+    int n, n_skipped;
+    const char *name[KC_MAX_STAGES];
+    double seconds[KC_MAX_STAGES];
+    const char *skipped[KC_MAX_STAGES], *why[KC_MAX_STAGES];
+} kc_stages;
+void kc_stage_ran(kc_stages *st, const char *name, double seconds);
+void kc_stage_skipped(kc_stages *st, const char *name, const char *why);
+
 typedef struct {
     double time;                      /* s, duration of the cycle (snaps included) */
     double gait;                      /* mm, head advance over the cycle */
@@ -43,10 +55,11 @@ typedef struct {
     double bend[KC_CHAIN_MAX];        /* rad, anchor bend angle in use */
     double cutoff[KC_CHAIN_MAX];      /* mm, cut-off the bend was designed for (NAN: given) */
     double lt_min, lt_max;            /* mm, drive range */
-    double t_path, t_design;          /* s, wall time: equilibrium paths, anchor design */
-    double t_simulate;                /* s, wall time of the time loop, of which: */
-    double t_kinematics, t_ideal, t_ode; /* drive and shapes, analytic engine, ODE engine */
-    long steps;                       /* time steps (both engines run on the same steps) */
+    kc_stages stages;                 /* path, anchor_design, kinematics, analytic, ode, trace */
+    long steps;                       /* time steps of the engine that counts */
+    long steps_ideal;                 /* time steps of the analytic engine */
+    long kin_cycles;                  /* cycles whose kinematics were computed (the engine
+                                         that counts); the others replayed a computed one */
 } kc_run_result;
 
 /* The scene's anchors per segment (count 0: none): bend angles as given, or designed so the

@@ -50,7 +50,8 @@ typedef struct {
     double drive_lt_min;           /* mm; NAN: the compress jump's l_t minus drive.margin */
     double drive_lt_max;           /* mm; NAN: the stretch jump's l_t plus drive.margin */
     double drive_margin;           /* mm */
-    double drive_dt;               /* s, time step */
+    double drive_dt;               /* s, fine time step (snaps, contact changes, slip) */
+    double drive_dt_max;           /* s, coarse time step (calm contact; analytic engine) */
     double measured_gait;          /* mm per cycle; NAN: not measured */
     double measured_speed;         /* mm/s; NAN: not measured */
     double measured_cycle_time;    /* s; NAN: not measured */

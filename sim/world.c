@@ -197,9 +197,7 @@ kc_world *kc_world_create(const kc_world_def *d, int *status)
         return NULL;
 
     w->def = *d;
-    double h = d->dt, kp = d->foam_k / MM, kd = d->foam_c / MM; /* N/m, N s/m */
-    w->soft_erp = h * kp / (h * kp + kd);
-    w->soft_cfm = 1 / (h * kp + kd);
+    kc_world_set_dt(w, d->dt);
 
     w->world = dWorldCreate();
     dWorldSetGravity(w->world, 0, 0, 0); /* gravity is a force on the body, see step */
@@ -264,6 +262,20 @@ void kc_world_set_tip(kc_world *w, int k, const double pos_robot[3], const doubl
         w->tips[k].pos[i] = pos_robot[i] * MM;
         w->tips[k].vel[i] = vel_robot[i] * MM;
     }
+}
+
+void kc_world_set_dt(kc_world *w, double dt)
+{
+    if (!w)
+        return;
+    if (!pos_finite(dt)) {
+        w->bad_input = 1;
+        return;
+    }
+    double kp = w->def.foam_k / MM, kd = w->def.foam_c / MM; /* N/m, N s/m */
+    w->def.dt = dt;
+    w->soft_erp = dt * kp / (dt * kp + kd);
+    w->soft_cfm = 1 / (dt * kp + kd);
 }
 
 void kc_world_set_external(kc_world *w, double force_x, double torque_x)

@@ -94,6 +94,9 @@ void kc_world_destroy(kc_world *w);
  * frame due to the shape change. An out-of-range k or a non-finite value makes the next
  * kc_world_step fail with KC_EDOM. */
 void kc_world_set_tip(kc_world *w, int k, const double pos_robot[3], const double vel_robot[3]);
+/* The time step (s, > 0 and finite) of the next steps (initially def.dt). Else the next
+ * kc_world_step fails with KC_EDOM. */
+void kc_world_set_dt(kc_world *w, double dt);
 /* An external axial force (N, along +x, at the centre of mass) and torque (N mm, about +x),
  * applied during the next step only; for tests and drives. Non-finite: next step KC_EDOM. */
 void kc_world_set_external(kc_world *w, double force_x, double torque_x);

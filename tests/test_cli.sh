@@ -60,6 +60,8 @@ run path "$PROTO" --json; check "prototype --json exits 0" is "$rc" 0; J=$T/prot
 cp "$T/out" "$J"
 check "prototype JSON is valid" jq -e . "$J" >/dev/null
 check "no nan/inf in the JSON" no_nan "$J"
+check "path: only the stages asked for ran" jqt "$J" '[.stages[].name] == ["paths", "anchors"] and
+    [.skipped[].name] == ["samples", "landscape"]'
 check "2 segments with their fields" jqt "$J" '.segments | length == 2 and all(.[];
     (.N | type == "number") and ([.P, .lambda, .L0, .l1, .alpha0, .alpha1, .barrier] |
     all(type == "number")))'
@@ -121,6 +123,7 @@ csv_ok() {
 }
 run path "$PROTO" --json --csv "$T/path.csv" --landscape "$T/land.csv"
 check "--csv --landscape exit 0" is "$rc" 0
+check "path: csv and landscape stages" jqt "$T/out" '[.stages[].name] == ["paths", "anchors", "csv", "landscape"] and .skipped == []'
 check "path CSV exists" [ -s "$T/path.csv" ]
 check "path CSV header" grep -q '^direction,lt_mm,l0_mm,l1_mm,ra0_mm,ra1_mm,energy_Nmm,force_N,stable' \
     <(head -1 "$T/path.csv")
@@ -245,7 +248,8 @@ check "run: relative errors from the numbers" jqt "$T/out" '
     near(.error.gait; (.gait.mean - 22) / 22; 1e-12) and near(.error.speed; (.speed - 3.3) / 3.3; 1e-12)'
 check "run: speed = gait / cycle time" jqt "$T/out" 'near(.speed; .gait.mean / .cycle_time; 1e-6 * .speed)'
 check "run: slip per anchor group" jqt "$T/out" '[.slip[].segment] == [0, 1] and all(.slip[]; .axial >= 0)'
-check "run: stages with wall times" jqt "$T/out" '[.stages[].name] == ["path", "anchor_design", "kinematics", "analytic", "ode"]'
+check "run: stages with wall times" jqt "$T/out" '[.stages[].name] == ["path", "anchor_design", "kinematics", "analytic", "ode", "trace"] and
+    .skipped == [] and all(.stages[]; .seconds >= 0) and .kinematic_cycles >= 1'
 check "trace has a row per step" is "$(($(wc -l <"$T/trace.csv") - 1))" "$(jq .steps "$T/out")"
 check "trace header" grep -q '^t_s,phase,lt_mm,l0_mm,l1_mm,ra0_mm,ra1_mm,tail_mm,head_mm,theta_rad,contact0' "$T/trace.csv"
 check "cycles CSV: 3 rows" is "$(($(wc -l <"$T/cycles.csv") - 1))" 3
@@ -253,6 +257,8 @@ check "cycles CSV gaits match the JSON" is "$(awk -F, 'NR > 1 {printf "%.6f\n", 
     "$(jq -r '.gait.per_cycle[] | . * 1e6 | round / 1e6 | tostring' "$T/out" | awk '{printf "%.6f\n", $1}')"
 run run "$PROTO" --cycles 2 --set engine=analytic --json
 check "analytic run: gait = ideal" jqt "$T/out" '.engine == "analytic" and near(.gait.mean; .gait_ideal; 1e-12)'
+check "analytic run: ode and trace skipped, kinematics once" jqt "$T/out" '[.skipped[].name] == ["ode", "trace"] and
+    .kinematic_cycles == 1 and (.stages | map(.name) | index("ode") == null)'
 run run "$PROTO" --cycles 1; check "run summary exits 0" is "$rc" 0
 check "run summary beside table 2" has "$T/out" "measured"
 while IFS='|' read -r set want; do

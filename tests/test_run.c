@@ -88,7 +88,7 @@ static void check_com_still(const char *engine)
         }
     }
     fclose(f);
-    CHECK(rows > 1000 && touching == 0 && lt_span > 20.0);
+    CHECK(rows > 100 && touching == 0 && lt_span > 20.0);
     CHECK(dev < 1e-6);
     kc_run_free(&r);
 }

@@ -1,0 +1,240 @@
+/* The drive's kinematic sequence (see drive.h). */
+#include "sim/drive.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "model/status.h"
+#include "sim/run.h"
+
+#define SAME_STATE_MM 1e-9 /* a cycle is replayed when its start state repeats to this */
+
+/* Stored frame: dt, lt, phase, cycle_end, touch (as double bits), l[n], x_tail, x_head, then
+ * per tip x, angle, radius. The tip groups are the same in every frame. */
+enum { F_DT, F_LT, F_PHASE, F_END, F_TOUCH, F_L };
+
+static void store(kc_drive *v, const kc_frame *f, double *p)
+{
+    int n = v->chain_n;
+    p[F_DT] = f->dt;
+    p[F_LT] = f->lt;
+    p[F_PHASE] = f->phase;
+    p[F_END] = f->cycle_end;
+    memcpy(&p[F_TOUCH], &f->touch, sizeof f->touch);
+    memcpy(&p[F_L], f->l, (size_t)n * sizeof *p);
+    double *q = p + F_L + n;
+    q[0] = f->shape.x_tail;
+    q[1] = f->shape.x_head;
+    q += 2;
+    for (int k = 0; k < v->n_tips; k++, q += 3) {
+        q[0] = f->shape.x[k];
+        q[1] = f->shape.angle[k];
+        q[2] = f->shape.radius[k];
+    }
+}
+
+static void load(const kc_drive *v, const double *p, kc_frame *f)
+{
+    int n = v->chain_n;
+    f->dt = p[F_DT];
+    f->lt = p[F_LT];
+    f->phase = (int)p[F_PHASE];
+    f->cycle_end = (int)p[F_END];
+    memcpy(&f->touch, &p[F_TOUCH], sizeof f->touch);
+    memcpy(f->l, &p[F_L], (size_t)n * sizeof *p);
+    const double *q = p + F_L + n;
+    f->shape.n_tips = v->n_tips;
+    f->shape.x_tail = q[0];
+    f->shape.x_head = q[1];
+    q += 2;
+    for (int k = 0; k < v->n_tips; k++, q += 3) {
+        f->shape.group[k] = v->group[k];
+        f->shape.x[k] = q[0];
+        f->shape.angle[k] = q[1];
+        f->shape.radius[k] = q[2];
+    }
+}
+
+/* The robot's shape and contact mask at the frame's lengths. */
+static void finish(const kc_drive *v, kc_frame *f)
+{
+    kc_robot_shape(v->d.robot, f->l, &f->shape);
+    f->touch = 0;
+    for (int k = 0; k < f->shape.n_tips && k < 64; k++)
+        if (f->shape.radius[k] > v->d.pipe_radius)
+            f->touch |= (uint64_t)1 << k;
+}
+
+static void remember_start(kc_drive *v)
+{
+    memcpy(v->start_l, v->tr.l, sizeof v->start_l);
+    memcpy(v->start_stop, v->tr.stop, sizeof v->start_stop);
+    memcpy(v->start_br, v->tr.br, sizeof v->start_br);
+}
+
+static int same_start(const kc_drive *v)
+{
+
+    for (int i = 0; i < v->chain_n; i++)
+        if (!(fabs(v->tr.l[i] - v->start_l[i]) <= SAME_STATE_MM) ||
+            v->tr.stop[i] != v->start_stop[i] ||
+            (v->tr.stop[i] == 0 && v->tr.br[i] != v->start_br[i])) /* a stop has no branch */
+            return 0;
+    return 1;
+}
+
+int kc_drive_init(kc_drive *v, const kc_drive_def *d)
+{
+    memset(v, 0, sizeof *v);
+    v->d = *d;
+    v->pos = -1;
+    if (!(d->cycle_time > 0) || !(d->dt > 0) || !(d->snap_time > 0) || d->snap_steps < 1 ||
+        !(d->lt_min < d->lt_max) || !(d->cycle_time / d->dt <= (double)KC_DRIVE_MAX_FRAMES))
+        return KC_EDOM;
+    v->chain_n = d->chain->n;
+    kc_shape s;
+    double t0 = kc_wall_time();
+    kc_tracker_start(&v->tr, d->chain, KC_STRETCH);
+    int st = kc_tracker_move(&v->tr, d->lt_min, NULL);
+    if (st)
+        return st;
+    kc_sample smp;
+    kc_tracker_sample(&v->tr, &smp);
+    kc_robot_shape(d->robot, smp.l, &s);
+    v->n_tips = s.n_tips;
+    memcpy(v->group, s.group, sizeof v->group);
+    v->stride = F_L + v->chain_n + 2 + 3 * v->n_tips;
+    remember_start(v);
+    v->wall = kc_wall_time() - t0;
+    return KC_OK;
+}
+
+void kc_drive_first(const kc_drive *v, kc_frame *f)
+{
+    kc_sample smp;
+    kc_tracker_sample(&v->tr, &smp);
+    memset(f, 0, sizeof *f);
+    f->lt = smp.lt;
+    memcpy(f->l, smp.l, sizeof f->l);
+    finish(v, f);
+}
+
+/* l_t at drive time tau in [0, cycle_time] of a cycle. */
+static double drive_lt(const kc_drive_def *d, double tau)
+{
+    double u = tau / d->cycle_time, span = d->lt_max - d->lt_min;
+    return u <= 0.5 ? d->lt_min + span * 2.0 * u : d->lt_max - span * (2.0 * u - 1.0);
+}
+
+/* The drive time in the half cycle of direction dir at which l_t = lt. */
+static double drive_time_at(const kc_drive_def *d, int dir, double lt)
+{
+    double span = d->lt_max - d->lt_min;
+    double u = dir > 0 ? (lt - d->lt_min) / (2.0 * span) : 0.5 + (d->lt_max - lt) / (2.0 * span);
+    return u * d->cycle_time;
+}
+
+/* Compute the next frame of the cycle being recorded. */
+static int compute(kc_drive *v, kc_frame *f)
+{
+    const kc_drive_def *d = &v->d;
+    double T = d->cycle_time;
+    memset(f, 0, sizeof *f);
+    if (v->snap_left > 0) {
+        int k = d->snap_steps - --v->snap_left;
+        double s = (double)k / d->snap_steps;
+        for (int i = 0; i < v->chain_n; i++)
+            f->l[i] = v->sb[i] + s * (v->sa[i] - v->sb[i]);
+        f->dt = d->snap_time / d->snap_steps + (k == 1 ? v->carry : 0.0);
+        f->lt = v->snap_lt;
+        f->phase = v->dir > 0 ? 1 : 3;
+    } else {
+        double half_end = v->tau < 0.5 * T ? 0.5 * T : T;
+        double step = fmin(d->dt, half_end - v->tau);
+        if (half_end - v->tau - step < 1e-9 * T) /* no sliver before a turning point */
+            step = half_end - v->tau;
+        int dir = half_end < T ? 1 : -1;
+        int st = kc_tracker_move(&v->tr, drive_lt(d, v->tau + step), &v->ev);
+        if (st)
+            return st;
+        f->phase = dir > 0 ? 0 : 2;
+        v->dir = dir;
+        if (v->ev.n_jumps > 0) { /* cut the step at the jump; the lengths snap from there */
+            const kc_jump *J = &v->ev.jumps[0];
+            st = kc_tracker_move(&v->tr, J->lt, NULL); /* back along the landed branch */
+            if (st)
+                return st;
+            double tj = fmin(fmax(drive_time_at(d, dir, J->lt), v->tau), v->tau + step);
+            memcpy(v->sb, J->before.l, sizeof v->sb);
+            memcpy(v->sa, J->after.l, sizeof v->sa);
+            v->snap_lt = J->lt;
+            v->snap_left = d->snap_steps;
+            v->carry = 0.0;
+            double piece = tj - v->tau;
+            v->tau = tj;
+            if (piece < 1e-2 * d->dt) { /* too short a step: add it to the first snap frame */
+                v->carry = piece;
+                return compute(v, f);
+            }
+            f->dt = piece;
+            f->lt = J->lt;
+            memcpy(f->l, J->before.l, sizeof f->l);
+        } else {
+            v->tau += step;
+            kc_sample smp;
+            kc_tracker_sample(&v->tr, &smp);
+            f->dt = step;
+            f->lt = smp.lt;
+            memcpy(f->l, smp.l, sizeof f->l);
+        }
+    }
+    if (v->snap_left == 0 && v->tau >= T) {
+        f->cycle_end = 1;
+        v->tau = 0.0;
+    }
+    finish(v, f);
+    return KC_OK;
+}
+
+int kc_drive_next(kc_drive *v, kc_frame *f)
+{
+    if (v->pos >= 0) { /* replaying */
+        load(v, v->buf + v->pos * v->stride, f);
+        v->pos = f->cycle_end ? 0 : v->pos + 1;
+        return KC_OK;
+    }
+    double t0 = kc_wall_time();
+    int st = compute(v, f);
+    if (!st && v->n == v->cap) {
+        long cap = v->cap ? 2 * v->cap : 1024;
+        double *b = realloc(v->buf, (size_t)cap * (size_t)v->stride * sizeof *b);
+        if (!b)
+            st = KC_ENOMEM;
+        else {
+            v->buf = b;
+            v->cap = cap;
+        }
+    }
+    if (!st) {
+        store(v, f, v->buf + v->n++ * v->stride);
+        if (f->cycle_end) {
+            v->cycles_computed++;
+            if (same_start(v))
+                v->pos = 0; /* this cycle repeats: replay it from now on */
+            else {
+                v->n = 0; /* record the next one */
+                remember_start(v);
+            }
+        }
+    }
+    v->wall += kc_wall_time() - t0;
+    return st;
+}
+
+void kc_drive_free(kc_drive *v)
+{
+    free(v->buf);
+    kc_path_free(&v->ev);
+    v->buf = NULL;
+}
