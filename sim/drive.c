@@ -232,6 +232,11 @@ int kc_drive_next(kc_drive *v, kc_frame *f)
     return st;
 }
 
+int kc_drive_replaying(const kc_drive *v)
+{
+    return v->pos >= 0;
+}
+
 void kc_drive_free(kc_drive *v)
 {
     free(v->buf);

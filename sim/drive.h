@@ -69,6 +69,8 @@ int kc_drive_init(kc_drive *v, const kc_drive_def *d);
 void kc_drive_first(const kc_drive *v, kc_frame *f);
 /* The next frame. KC_OK, KC_ENOMEM, or a tracker failure. */
 int kc_drive_next(kc_drive *v, kc_frame *f);
+/* 1 when every cycle from the next one on replays the last computed cycle. */
+int kc_drive_replaying(const kc_drive *v);
 void kc_drive_free(kc_drive *v);
 
 #endif

@@ -460,6 +460,12 @@ static int run_lane(const setup *s, int ode, FILE *trace, kc_cycle_stats *cyc, l
         }
         st = lane_step(ln, prev, next, next->dt, &calm);
         prev = next;
+        if (!st && !ode && !trace && next->cycle_end && kc_drive_replaying(&ln->drv)) {
+            /* the ideal gait is a function of the kinematic sequence alone (translating or
+             * turning the robot changes nothing), so every later cycle repeats this one */
+            for (; ln->c < sc->drive_cycles; ln->c++)
+                cyc[ln->c] = cyc[ln->c - 1];
+        }
     }
     kc_world_destroy(ln->e.w);
     kc_drive_free(&ln->drv);
