@@ -12,7 +12,7 @@
 
 /* Stored frame: dt, lt, phase, cycle_end, touch (as double bits), l[n], x_tail, x_head, then
  * per tip x, angle, radius. The tip groups are the same in every frame. */
-enum { F_DT, F_LT, F_PHASE, F_END, F_TOUCH, F_L };
+enum { F_DT, F_LT, F_PHASE, F_END, F_JUMP, F_TOUCH, F_L };
 
 static void store(kc_drive *v, const kc_frame *f, double *p)
 {
@@ -21,6 +21,7 @@ static void store(kc_drive *v, const kc_frame *f, double *p)
     p[F_LT] = f->lt;
     p[F_PHASE] = f->phase;
     p[F_END] = f->cycle_end;
+    p[F_JUMP] = f->jump_start;
     memcpy(&p[F_TOUCH], &f->touch, sizeof f->touch);
     memcpy(&p[F_L], f->l, (size_t)n * sizeof *p);
     double *q = p + F_L + n;
@@ -41,6 +42,7 @@ static void load(const kc_drive *v, const double *p, kc_frame *f)
     f->lt = p[F_LT];
     f->phase = (int)p[F_PHASE];
     f->cycle_end = (int)p[F_END];
+    f->jump_start = (int)p[F_JUMP];
     memcpy(&f->touch, &p[F_TOUCH], sizeof f->touch);
     memcpy(f->l, &p[F_L], (size_t)n * sizeof *p);
     const double *q = p + F_L + n;
@@ -89,8 +91,9 @@ int kc_drive_init(kc_drive *v, const kc_drive_def *d)
     memset(v, 0, sizeof *v);
     v->d = *d;
     v->pos = -1;
-    if (!(d->cycle_time > 0) || !(d->dt > 0) || !(d->snap_time > 0) || d->snap_steps < 1 ||
-        !(d->lt_min < d->lt_max) || !(d->cycle_time / d->dt <= (double)KC_DRIVE_MAX_FRAMES))
+    if (!(d->cycle_time > 0) || !(d->dt > 0) || !(d->dt_fine > 0) || !(d->dt_fine <= d->dt) ||
+        !(d->snap_time > 0) || d->snap_steps < 1 || !(d->lt_min < d->lt_max) ||
+        !(d->cycle_time / d->dt_fine <= (double)KC_DRIVE_MAX_FRAMES))
         return KC_EDOM;
     v->chain_n = d->chain->n;
     kc_shape s;
@@ -136,11 +139,15 @@ static double drive_time_at(const kc_drive_def *d, int dir, double lt)
 }
 
 /* Compute the next frame of the cycle being recorded. */
-static int compute(kc_drive *v, kc_frame *f)
+static int compute(kc_drive *v, kc_frame *f, kc_drive_rec *rec)
 {
     const kc_drive_def *d = &v->d;
     double T = d->cycle_time;
     memset(f, 0, sizeof *f);
+    rec->start = v->tr;
+    rec->tau0 = v->tau;
+    rec->fine_off = -1;
+    rec->fine_n = 1;
     if (v->snap_left > 0) {
         int k = d->snap_steps - --v->snap_left;
         double s = (double)k / d->snap_steps;
@@ -175,11 +182,13 @@ static int compute(kc_drive *v, kc_frame *f)
             v->tau = tj;
             if (piece < 1e-2 * d->dt) { /* too short a step: add it to the first snap frame */
                 v->carry = piece;
-                return compute(v, f);
+                return compute(v, f, rec);
             }
             f->dt = piece;
             f->lt = J->lt;
             memcpy(f->l, J->before.l, sizeof f->l);
+            f->jump_start = 1;
+            rec->fine_n = (int)fmax(KC_DRIVE_JUMP_STEPS, ceil(piece / d->dt_fine * (1.0 - 1e-9)));
         } else {
             v->tau += step;
             kc_sample smp;
@@ -187,6 +196,7 @@ static int compute(kc_drive *v, kc_frame *f)
             f->dt = step;
             f->lt = smp.lt;
             memcpy(f->l, smp.l, sizeof f->l);
+            rec->fine_n = (int)ceil(step / d->dt_fine * (1.0 - 1e-9));
         }
     }
     if (v->snap_left == 0 && v->tau >= T) {
@@ -197,39 +207,109 @@ static int compute(kc_drive *v, kc_frame *f)
     return KC_OK;
 }
 
+/* Room for one more stored frame in (*buf, *cap) of v->stride doubles each. */
+static int grow(const kc_drive *v, double **buf, long *cap, long n, kc_drive_rec **rec)
+{
+    if (n < *cap)
+        return KC_OK;
+    long c = *cap ? 2 * *cap : 1024;
+    double *b = realloc(*buf, (size_t)c * (size_t)v->stride * sizeof *b);
+    if (!b)
+        return KC_ENOMEM;
+    *buf = b;
+    if (rec) {
+        kc_drive_rec *r = realloc(*rec, (size_t)c * sizeof *r);
+        if (!r)
+            return KC_ENOMEM;
+        *rec = r;
+    }
+    *cap = c;
+    return KC_OK;
+}
+
 int kc_drive_next(kc_drive *v, kc_frame *f)
 {
     if (v->pos >= 0) { /* replaying */
+        v->last = v->pos;
         load(v, v->buf + v->pos * v->stride, f);
         v->pos = f->cycle_end ? 0 : v->pos + 1;
         return KC_OK;
     }
     double t0 = kc_wall_time();
-    int st = compute(v, f);
-    if (!st && v->n == v->cap) {
-        long cap = v->cap ? 2 * v->cap : 1024;
-        double *b = realloc(v->buf, (size_t)cap * (size_t)v->stride * sizeof *b);
-        if (!b)
-            st = KC_ENOMEM;
-        else {
-            v->buf = b;
-            v->cap = cap;
-        }
-    }
+    int st = grow(v, &v->buf, &v->cap, v->n, &v->rec);
+    if (!st)
+        st = compute(v, f, &v->rec[v->n]);
     if (!st) {
+        v->last = v->n;
         store(v, f, v->buf + v->n++ * v->stride);
         if (f->cycle_end) {
             v->cycles_computed++;
             if (same_start(v))
                 v->pos = 0; /* this cycle repeats: replay it from now on */
             else {
-                v->n = 0; /* record the next one */
+                v->n = v->n_fine = 0; /* record the next one */
                 remember_start(v);
             }
         }
     }
     v->wall += kc_wall_time() - t0;
     return st;
+}
+
+int kc_drive_fine(kc_drive *v, int *n)
+{
+    kc_drive_rec *rec = &v->rec[v->last];
+    *n = rec->fine_n;
+    if (rec->fine_n <= 1 || rec->fine_off >= 0)
+        return KC_OK;
+    double t0 = kc_wall_time();
+    const kc_drive_def *d = &v->d;
+    kc_frame end, f;
+    load(v, v->buf + v->last * v->stride, &end);
+    kc_tracker tr = rec->start; /* a copy: the drive's own tracker is further on */
+    int st = KC_OK, m = rec->fine_n;
+    long off = v->n_fine;
+    double u_prev = 0.0;
+    for (int k = 1; k <= m && !st; k++) {
+        double u = end.jump_start ? 1.0 - (1.0 - (double)k / m) * (1.0 - (double)k / m)
+                                  : (double)k / m; /* fraction of the step */
+        if (k < m) { /* interior points: exact states on the same branch (no jump inside) */
+            memset(&f, 0, sizeof f);
+            kc_path ev = {0};
+            st = kc_tracker_move(&tr, drive_lt(d, rec->tau0 + end.dt * u), &ev);
+            if (!st && ev.n_jumps > 0)
+                st = KC_EINVARIANT; /* the coarse step found none before its end */
+            kc_path_free(&ev);
+            kc_sample smp;
+            kc_tracker_sample(&tr, &smp);
+            f.lt = smp.lt;
+            memcpy(f.l, smp.l, sizeof f.l);
+            f.phase = end.phase;
+            finish(v, &f);
+        } else
+            f = end;
+        f.dt = end.dt * (u - u_prev);
+        u_prev = u;
+        if (!st)
+            st = grow(v, &v->fine, &v->cap_fine, v->n_fine, NULL);
+        if (!st)
+            store(v, &f, v->fine + v->n_fine++ * v->stride);
+    }
+    if (!st)
+        rec->fine_off = off;
+    else
+        v->n_fine = off;
+    v->wall += kc_wall_time() - t0;
+    return st;
+}
+
+void kc_drive_fine_frame(const kc_drive *v, int k, kc_frame *f)
+{
+    const kc_drive_rec *rec = &v->rec[v->last];
+    if (rec->fine_off < 0)
+        load(v, v->buf + v->last * v->stride, f);
+    else
+        load(v, v->fine + (rec->fine_off + k) * v->stride, f);
 }
 
 int kc_drive_replaying(const kc_drive *v)
@@ -240,6 +320,10 @@ int kc_drive_replaying(const kc_drive *v)
 void kc_drive_free(kc_drive *v)
 {
     free(v->buf);
+    free(v->rec);
+    free(v->fine);
+    v->rec = NULL;
+    v->fine = NULL;
     kc_path_free(&v->ev);
     v->buf = NULL;
 }

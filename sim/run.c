@@ -415,52 +415,46 @@ static int run_lane(const setup *s, int ode, FILE *trace, kc_cycle_stats *cyc, l
     ln->cyc = cyc;
     ln->trace = trace;
     int snap_steps = (int)ceil(sc->drive_snap_time / sc->drive_dt - 1e-9);
+    int merge = ode && strcmp(sc->dynamics, "quasi_static") == 0 && sc->drive_dt_max > sc->drive_dt;
+    double coarse = ode && !merge ? sc->drive_dt : fmax(sc->drive_dt, sc->drive_dt_max);
     kc_drive_def dd = {&s->chain, &s->robot, s->lt_min, s->lt_max, sc->drive_cycle_time,
-                       sc->drive_snap_time, snap_steps > 0 ? snap_steps : 1,
-                       ode ? sc->drive_dt : fmax(sc->drive_dt, sc->drive_dt_max), s->pipe_radius};
+                       sc->drive_snap_time, snap_steps > 0 ? snap_steps : 1, coarse,
+                       ode ? sc->drive_dt : coarse, s->pipe_radius};
     int st = kc_drive_init(&ln->drv, &dd);
     if (st)
         return st;
-    kc_frame *prev = &ln->fr[0], *pend = NULL;
+    kc_frame *prev = &ln->fr[0];
     kc_drive_first(&ln->drv, prev);
     st = engine_start(s, ode, prev->shape.n_tips, &ln->e);
     ln->head0 = prev->shape.x_head;
     ln->tail0 = prev->shape.x_tail;
     if (!st && trace)
         trace_header(trace, s);
-    int merge = ode && strcmp(sc->dynamics, "quasi_static") == 0 && sc->drive_dt_max > sc->drive_dt;
     int free_fall = sc->gravity > 0 && sin(sc->pipe_incline * DEG) != 0.0;
-    double pend_dt = 0.0, dt_max = fmax(sc->drive_dt, sc->drive_dt_max) * (1.0 + 1e-9);
     int calm = 0;
     while (!st && ln->c < sc->drive_cycles) {
-        kc_frame *next = &ln->fr[0];
-        while (next == prev || next == pend)
-            next++;
+        kc_frame *next = prev == &ln->fr[0] ? &ln->fr[1] : &ln->fr[0];
         if ((st = kc_drive_next(&ln->drv, next)))
             break;
-        /* a calm stretch is stepped at once: nothing snaps, the contacts stay the same */
-        int mergeable = merge && calm && (next->phase == 0 || next->phase == 2) &&
-                        next->touch == prev->touch && (prev->touch || !free_fall);
-        if (pend) {
-            if (mergeable && !next->cycle_end && pend_dt + next->dt <= dt_max) {
-                pend_dt += next->dt;
-                pend = next;
-                continue;
+        /* a coarse step is taken when it is calm: every touching tip sticks, nothing snaps,
+         * no tip comes or goes; otherwise the step is subdivided to drive.dt */
+        int whole = !next->jump_start &&
+                    (!merge || (calm && (next->phase == 0 || next->phase == 2) &&
+                                next->touch == prev->touch && (prev->touch || !free_fall)));
+        if (whole) {
+            st = lane_step(ln, prev, next, next->dt, &calm);
+            prev = next;
+        } else {
+            int m;
+            st = kc_drive_fine(&ln->drv, &m);
+            for (int k = 0; k < m && !st; k++) {
+                kc_frame *f = prev == &ln->fr[2] ? &ln->fr[1] : &ln->fr[2];
+                kc_drive_fine_frame(&ln->drv, k, f);
+                st = lane_step(ln, prev, f, f->dt, &calm);
+                prev = f;
             }
-            if ((st = lane_step(ln, prev, pend, pend_dt, &calm)))
-                break;
-            prev = pend;
-            pend = NULL;
-            mergeable = mergeable && calm;
         }
-        if (mergeable && !next->cycle_end) {
-            pend = next;
-            pend_dt = next->dt;
-            continue;
-        }
-        st = lane_step(ln, prev, next, next->dt, &calm);
-        prev = next;
-        if (!st && !ode && !trace && next->cycle_end && kc_drive_replaying(&ln->drv)) {
+        if (!st && !ode && !trace && prev->cycle_end && kc_drive_replaying(&ln->drv)) {
             /* the ideal gait is a function of the kinematic sequence alone (translating or
              * turning the robot changes nothing), so every later cycle repeats this one */
             for (; ln->c < sc->drive_cycles; ln->c++)
