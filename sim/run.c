@@ -24,6 +24,7 @@ typedef struct {
     kc_robot robot;
     double lt_min, lt_max; /* mm */
     double pipe_radius;    /* mm, +inf without a pipe */
+    int axial_load;        /* gravity has a component along the pipe */
 } setup;
 
 double kc_wall_time(void)
@@ -133,6 +134,7 @@ static int make_setup(const kc_scene *sc, setup *s, kc_run_result *r, char *err,
     if (st)
         return fail_key(sc, err, n, "segments", NULL, "%s", kc_strerror(st));
     s->pipe_radius = isnan(sc->pipe_radius) ? INFINITY : sc->pipe_radius;
+    s->axial_load = sc->gravity > 0 && sin(sc->pipe_incline * DEG) != 0.0;
     for (int i = 0; i < sc->n_segments; i++) /* the pipe must hold the retracted robot */
         if (!(s->pipe_radius > s->seg[i].R)) {
             char allowed[96];
@@ -221,8 +223,13 @@ typedef struct {
     double normal[KC_CHAIN_MAX], friction[KC_CHAIN_MAX]; /* N, summed over the tips */
     double slip[KC_CHAIN_MAX], slip_circ[KC_CHAIN_MAX];  /* mm/s, mean over touching tips */
     int holder;                                           /* segment holding, -1 */
-    int calm;             /* every touching tip stuck (ode; the analytic engine: always) */
+    int calm;             /* every touching tip stuck with a margin (ode; analytic: always) */
 } contacts;
+
+/* A step is calm (may be followed by a coarse one) while every touching tip sticks, and under
+ * an axial load (gravity along the pipe) with at most this share of its capacity mu N in use,
+ * so that a coarse step does not run past the onset of a slide. */
+#define CALM_FRICTION_SHARE 0.5
 
 /* Tip speed below which a tip holds: 1e-3 of the drive's l_t speed. */
 static double hold_tol(const setup *s)
@@ -286,7 +293,10 @@ static int engine_step(const setup *s, engine *e, const kc_frame *a, const kc_fr
             c->friction[g] += ts.friction_axial;
             c->slip[g] += fabs(ts.slip_axial);
             c->slip_circ[g] += fabs(ts.slip_circ);
-            if (fabs(ts.slip_axial) > tol || fabs(ts.slip_circ) > tol)
+            /* calm: sticking; under an axial load (gravity on an incline), with a margin */
+            double cap = CALM_FRICTION_SHARE * s->sc->pipe_mu * ts.normal;
+            if (fabs(ts.slip_axial) > tol || fabs(ts.slip_circ) > tol ||
+                (s->axial_load && (fabs(ts.friction_axial) > cap || fabs(ts.friction_circ) > cap)))
                 c->calm = 0;
         }
         for (int g = 0; g < KC_CHAIN_MAX; g++)
@@ -430,7 +440,6 @@ static int run_lane(const setup *s, int ode, FILE *trace, kc_cycle_stats *cyc, l
     ln->tail0 = prev->shape.x_tail;
     if (!st && trace)
         trace_header(trace, s);
-    int free_fall = sc->gravity > 0 && sin(sc->pipe_incline * DEG) != 0.0;
     int calm = 0;
     while (!st && ln->c < sc->drive_cycles) {
         kc_frame *next = prev == &ln->fr[0] ? &ln->fr[1] : &ln->fr[0];
@@ -440,7 +449,7 @@ static int run_lane(const setup *s, int ode, FILE *trace, kc_cycle_stats *cyc, l
          * no tip comes or goes; otherwise the step is subdivided to drive.dt */
         int whole = !next->jump_start &&
                     (!merge || (calm && (next->phase == 0 || next->phase == 2) &&
-                                next->touch == prev->touch && (prev->touch || !free_fall)));
+                                next->touch == prev->touch && (prev->touch || !s->axial_load)));
         if (whole) {
             st = lane_step(ln, prev, next, next->dt, &calm);
             prev = next;

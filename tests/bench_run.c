@@ -5,8 +5,9 @@
  * SCENE defaults to scenes/prototype.cfg. Every case runs the scene for --cycles cycles
  * (default: the scene's drive.cycles) with a few drive settings overridden:
  *   ode, fixed step       drive.dt = drive.dt_max = dt: every step of dt, no merging
- *   ode, adaptive         drive.dt = dt, drive.dt_max = coarse: calm steps merged
- *   analytic              drive.dt_max = coarse (its step), drive.dt = 0.002 (the snaps)
+ *   ode, adaptive         drive.dt = dt, drive.dt_max = coarse: coarse steps while calm,
+ *                         subdivided to dt elsewhere (snaps, contact changes, slip)
+ *   analytic              drive.dt_max = coarse (its step), drive.dt = the scene's (the snaps)
  * The reference for the ode cases is the ode engine at the finest fixed step (1e-4 s; with
  * --quick 5e-4 s): an independent, much finer computation. The analytic cases are compared
  * with the analytic engine at the same fine steps. Errors: gait (mean per cycle), slip (mean
@@ -42,7 +43,8 @@ typedef struct {
     double dt, dt_max;       /* s */
     int is_default, is_ref;
     double t[MAX_REPS];      /* s per run */
-    double med, min;
+    double te[MAX_REPS];     /* s per run in the engine's own stage ("ode" or "analytic") */
+    double med, min, med_engine;
     double gait, slip[KC_CHAIN_MAX], *head; /* mm; head: per cycle end (malloc'd) */
     double sim_time;         /* s of robot time */
     long steps;
@@ -72,6 +74,9 @@ static int run_case(bench_case *c, int rep)
     double t0 = kc_wall_time();
     int st = kc_run(&sc, NULL, &r, err, sizeof err);
     c->t[rep] = kc_wall_time() - t0;
+    for (int k = 0; !st && k < r.stages.n; k++)
+        if (!strcmp(r.stages.name[k], c->ode ? "ode" : "analytic"))
+            c->te[rep] = r.stages.seconds[k];
     if (st) {
         fprintf(stderr, "bench_run: %s: %s\n", c->label, err);
         return EXIT_RUN;
@@ -94,6 +99,16 @@ static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
     return (x > y) - (x < y);
+}
+
+static double median(const double *v, int n, double *min)
+{
+    double t[MAX_REPS];
+    memcpy(t, v, (size_t)n * sizeof *t);
+    qsort(t, (size_t)n, sizeof *t, cmp_double);
+    if (min)
+        *min = t[0];
+    return n % 2 ? t[n / 2] : 0.5 * (t[n / 2 - 1] + t[n / 2]);
 }
 
 static void errors_against(bench_case *c, const bench_case *ref)
@@ -142,22 +157,22 @@ int main(int argc, char **argv)
     static bench_case bc[MAX_CASES];
     int n = 0;
     double ref_dt = quick ? 5e-4 : 1e-4;
-    static const double fixed[] = {0.01, 0.005, 0.002, 0.001, 5e-4};
-    static const double fine[] = {0.005, 0.002, 0.001, 5e-4};
-    static const double coarse[] = {0.02, 0.05, 0.1, 0.2};
+    static const double fixed[] = {0.005, 0.002, 0.001, 5e-4, 2.5e-4};
+    static const double fine[] = {0.002, 0.001, 5e-4, 2.5e-4};
+    static const double coarse[] = {0.02, 0.05, 0.1};
     bc[n++] = (bench_case){.ode = 1, .dt = ref_dt, .dt_max = ref_dt, .is_ref = 1};
     for (size_t k = 0; k < sizeof fixed / sizeof *fixed; k++)
         if (fixed[k] > ref_dt && (!quick || fixed[k] >= 0.002))
             bc[n++] = (bench_case){.ode = 1, .dt = fixed[k], .dt_max = fixed[k]};
     for (size_t k = 0; k < sizeof fine / sizeof *fine; k++)
         for (size_t j = 0; j < sizeof coarse / sizeof *coarse; j++)
-            if (!quick || (fine[k] == 0.002 && coarse[j] <= 0.1))
+            if (!quick || fine[k] == sc0.drive_dt)
                 bc[n++] = (bench_case){.ode = 1, .dt = fine[k], .dt_max = coarse[j]};
     int ref_a = n;
     bc[n++] = (bench_case){.ode = 0, .dt = ref_dt, .dt_max = ref_dt, .is_ref = 1};
-    static const double acoarse[] = {0.002, 0.01, 0.05, 0.2};
+    static const double acoarse[] = {5e-4, 0.01, 0.05, 0.2};
     for (size_t j = 0; j < sizeof acoarse / sizeof *acoarse; j++)
-        bc[n++] = (bench_case){.ode = 0, .dt = 0.002, .dt_max = acoarse[j]};
+        bc[n++] = (bench_case){.ode = 0, .dt = sc0.drive_dt, .dt_max = acoarse[j]};
     for (int k = 0; k < n; k++) {
         bench_case *c = &bc[k];
         c->is_default = !c->is_ref && c->dt == sc0.drive_dt && c->dt_max == sc0.drive_dt_max;
@@ -173,11 +188,8 @@ int main(int argc, char **argv)
         }
     for (int k = 0; k < n; k++) {
         bench_case *c = &bc[k];
-        double t[MAX_REPS];
-        memcpy(t, c->t, (size_t)reps * sizeof *t);
-        qsort(t, (size_t)reps, sizeof *t, cmp_double);
-        c->med = reps % 2 ? t[reps / 2] : 0.5 * (t[reps / 2 - 1] + t[reps / 2]);
-        c->min = t[0];
+        c->med = median(c->t, reps, &c->min);
+        c->med_engine = median(c->te, reps, NULL);
         errors_against(c, c->ode ? &bc[0] : &bc[ref_a]);
     }
     char tmp[1100];
@@ -205,6 +217,18 @@ int main(int argc, char **argv)
                c->ode ? "ode" : "analytic", c->dt, c->dt_max, role, 1e3 * c->med, 1e3 * c->min,
                c->steps, speedup, c->gait, 100.0 * c->e_gait_rel, c->e_slip, c->e_head);
         free(c->head);
+    }
+    const bench_case *dode = NULL, *dana = NULL;
+    for (int k = 0; k < n; k++)
+        if (bc[k].is_default)
+            *(bc[k].ode ? &dode : &dana) = &bc[k];
+    if (dode && dana) {
+        printf("\ndefaults: ode run %.3g ms (%.0f x real time), analytic run %.3g ms: whole runs "
+               "%.1f x; engine stages alone (ode %.3g ms, analytic %.3g ms) %.0f x\n",
+               1e3 * dode->med, dode->sim_time / dode->med, 1e3 * dana->med, dode->med / dana->med,
+               1e3 * dode->med_engine, 1e3 * dana->med_engine, dode->med_engine / dana->med_engine);
+        fprintf(f, "# ratio ode/analytic whole run %.4g, engine stage %.4g\n", dode->med / dana->med,
+                dode->med_engine / dana->med_engine);
     }
     if (fclose(f) || rename(tmp, out)) {
         perror(out);
