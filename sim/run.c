@@ -144,10 +144,18 @@ static int make_setup(const kc_scene *sc, setup *s, kc_run_result *r, char *err,
                             "%.15g is narrower than the retracted robot", s->pipe_radius);
         }
     double t0 = kc_wall_time(), cut[2] = {NAN, NAN}, lt_lo = NAN, lt_hi = NAN;
+    r->path_status = -1;
     if (sc->n_segments == 2) {
         kc_path a, b;
         kc_cycle cy;
         st = kc_cycle_trace(&s->chain, 0.0, sc->path_min_jump, &a, &b, &cy);
+        r->path_status = st;
+        r->cy = cy;
+        for (int d = 0; d < 2; d++) {
+            const kc_path *p = d ? &b : &a;
+            for (int k = 0; k < p->n_jumps; k++)
+                r->n_jumps[d] += kc_jump_discernible(&p->jumps[k], 2, sc->path_min_jump);
+        }
         kc_path_free(&a);
         kc_path_free(&b);
         if (!st && cy.cls == KC_CYCLE_VALID) {

@@ -15,6 +15,7 @@
 
 #include "model/anchor.h"
 #include "model/chain.h"
+#include "model/cycle.h"
 #include "sim/scene.h"
 
 #define KC_RUN_MAX_CYCLES 100000
@@ -42,6 +43,10 @@ typedef struct {
 } kc_cycle_stats;
 
 typedef struct {
+    int path_status;                  /* two segments: kc_cycle_trace's status, else -1 */
+    kc_cycle cy;                      /* two segments: the cycle (filled even when the run
+                                         fails later, e.g. for want of a valid cycle) */
+    int n_jumps[2];                   /* discernible jumps (path.min_jump): stretch, compress */
     int ode;                          /* 1: engine "ode" ran */
     int n_cycles;
     kc_cycle_stats *cycle;            /* n_cycles entries (malloc'd; kc_run_free) */
