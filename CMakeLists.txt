@@ -13,13 +13,14 @@ pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
 pkg_check_modules(LIBCONFIG REQUIRED IMPORTED_TARGET libconfig)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
+find_package(OpenMP REQUIRED COMPONENTS C)
 
 set(KC_WARNINGS -Wall -Wextra -pedantic -Wshadow -Wconversion -Werror=implicit-function-declaration)
 set(KC_SAN_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
 option(KC_SANITIZE_TESTS "Also build and run every test under ASan+UBSan" ON)
 
 set(KC_MODEL_SOURCES model/status.c model/kresling.c model/chain.c model/cycle.c model/anchor.c model/gait.c)
-set(KC_SIM_SOURCES sim/scene.c sim/schema.c sim/report.c sim/world.c sim/drive.c sim/run.c)
+set(KC_SIM_SOURCES sim/scene.c sim/schema.c sim/report.c sim/world.c sim/drive.c sim/run.c sim/sweep.c)
 
 # kc_add_libs(SUFFIX FLAGS...): the model and sim libraries, once per build flavour.
 function(kc_add_libs suffix)
@@ -31,7 +32,7 @@ function(kc_add_libs suffix)
   add_library(kc_sim${suffix} STATIC ${KC_SIM_SOURCES})
   target_compile_options(kc_sim${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
   target_link_libraries(kc_sim${suffix} PUBLIC kc_model${suffix} PkgConfig::LIBCONFIG
-                        PkgConfig::JANSSON PkgConfig::ODE)
+                        PkgConfig::JANSSON PkgConfig::ODE OpenMP::OpenMP_C)
 endfunction()
 
 kc_add_libs("")

@@ -5,11 +5,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "model/cycle.h"
 #include "sim/report.h"
 #include "sim/run.h"
 #include "sim/scene.h"
+#include "sim/sweep.h"
 
 /* Exit statuses: the one place they are defined (README and --help quote this table). */
 #define KC_EXIT_TABLE(X)                                                                           \
@@ -38,6 +40,11 @@ static void usage(FILE *f)
           "      per anchor, beside the scene's measured values. --trace writes every time\n"
           "      step, --cycles-csv one row per cycle. engine = \"ode\" (contacts and\n"
           "      friction) or \"analytic\" (the ideal gait).\n"
+          "  crawl sweep SCENE --grid KEY=START:STOP:COUNT... [--set KEY=VALUE]...\n"
+          "              [--engine analytic|ode] [--csv FILE|-] [--json]\n"
+          "      The scene over the cartesian grid of the keys (first grid slowest): per\n"
+          "      point the jumps, cycle class, stroke, cut-offs, ideal gait and (ode) gait and\n"
+          "      slip; failed points keep their error. Parallel (OpenMP) with analytic.\n"
           "  crawl schema [--markdown]\n"
           "      Every scene key with type, unit, default and allowed range.\n"
           "  crawl --help\n\n"
@@ -62,9 +69,9 @@ static void print_json(json_t *doc)
 
 /* Options of `path` and `run`; each command accepts the ones named in its `allowed`. */
 typedef struct {
-    const char *cmd, *scene, *csv, *landscape, *trace, *cycles_csv, *cycles;
-    const char *sets[256];
-    int n_sets, json;
+    const char *cmd, *scene, *csv, *landscape, *trace, *cycles_csv, *cycles, *engine;
+    const char *sets[256], *grids[KC_SWEEP_MAX_GRIDS];
+    int n_sets, n_grids, json;
 } cmd_args;
 
 static int parse_args(const char *cmd, const char *allowed, int argc, char **argv, cmd_args *a)
@@ -87,8 +94,17 @@ static int parse_args(const char *cmd, const char *allowed, int argc, char **arg
             a->sets[a->n_sets++] = argv[++i];
             continue;
         }
+        if (known && !strcmp(s, "--grid") && more) {
+            if (a->n_grids == KC_SWEEP_MAX_GRIDS) {
+                fprintf(stderr, "crawl: too many --grid options (at most %d)\n", KC_SWEEP_MAX_GRIDS);
+                return -1;
+            }
+            a->grids[a->n_grids++] = argv[++i];
+            continue;
+        }
         if (known && more)
             value = !strcmp(s, "--csv")          ? &a->csv
+                    : !strcmp(s, "--engine")     ? &a->engine
                     : !strcmp(s, "--landscape")  ? &a->landscape
                     : !strcmp(s, "--trace")      ? &a->trace
                     : !strcmp(s, "--cycles-csv") ? &a->cycles_csv
@@ -281,6 +297,87 @@ static int cmd_run(int argc, char **argv)
     return rc;
 }
 
+static int cmd_sweep(int argc, char **argv)
+{
+    cmd_args a;
+    if (parse_args("sweep", "--json --set --grid --engine --csv", argc, argv, &a)) {
+        usage(stderr);
+        return EXIT_USAGE;
+    }
+    const char *engine = a.engine ? a.engine : "analytic";
+    if (strcmp(engine, "analytic") && strcmp(engine, "ode")) {
+        fprintf(stderr, "crawl sweep: --engine %s: expected analytic or ode\n", engine);
+        return EXIT_USAGE;
+    }
+    if (a.n_grids == 0) {
+        fprintf(stderr, "crawl sweep: at least one --grid KEY=START:STOP:COUNT\n");
+        return EXIT_USAGE;
+    }
+    kc_grid g[KC_SWEEP_MAX_GRIDS];
+    char err[1024];
+    for (int k = 0; k < a.n_grids; k++)
+        if (kc_grid_parse(a.grids[k], &g[k], err, sizeof err)) {
+            fprintf(stderr, "crawl: %s\n", err);
+            return EXIT_USAGE;
+        }
+    double np = 1;
+    for (int k = 0; k < a.n_grids; k++)
+        np *= g[k].count;
+    if (np > KC_SWEEP_MAX_POINTS) {
+        fprintf(stderr, "crawl sweep: %.0f points (allowed: at most %d)\n", np, KC_SWEEP_MAX_POINTS);
+        return EXIT_USAGE;
+    }
+    static kc_scene sc;
+    if (kc_scene_load(&sc, a.scene, a.sets, a.n_sets, err, sizeof err) != KC_OK) {
+        fprintf(stderr, "crawl: %s\n", err);
+        return EXIT_USAGE;
+    }
+    long n = kc_sweep_points(g, a.n_grids);
+    kc_sweep_row *rows = calloc((size_t)n, sizeof *rows);
+    if (!rows) {
+        fprintf(stderr, "crawl sweep: out of memory for %ld points\n", n);
+        return EXIT_SOLVER;
+    }
+    double t0 = kc_wall_time();
+    int st = kc_sweep_run(a.scene, a.sets, a.n_sets, g, a.n_grids, engine, rows,
+                          isatty(fileno(stderr)) ? stderr : NULL, err, sizeof err);
+    double secs = kc_wall_time() - t0;
+    int rc = st ? EXIT_USAGE : EXIT_OK;
+    if (st)
+        fprintf(stderr, "crawl: %s\n", err);
+    if (!rc && a.csv && strcmp(a.csv, "-")) {
+        kc_out o;
+        if (kc_out_open(&o, a.csv, err, sizeof err) == KC_OK) {
+            kc_sweep_csv(o.f, g, a.n_grids, rows, n, sc.n_segments);
+            if (kc_out_commit(&o, err, sizeof err))
+                rc = EXIT_SOLVER;
+        } else
+            rc = EXIT_SOLVER;
+        if (rc)
+            fprintf(stderr, "crawl: %s\n", err);
+    } else if (!rc && a.csv)
+        kc_sweep_csv(stdout, g, a.n_grids, rows, n, sc.n_segments);
+    long failed = 0;
+    for (long k = 0; k < n; k++)
+        failed += rows[k].status != KC_OK;
+    if (!rc && a.json) {
+        json_t *doc = json_pack("{s:s, s:s, s:I, s:I, s:f}", "scene", sc.file, "engine", engine,
+                                "points", (json_int_t)n, "failed", (json_int_t)failed, "seconds",
+                                secs);
+        json_t *grid = json_array();
+        for (int k = 0; k < a.n_grids; k++)
+            json_array_append_new(grid, json_pack("{s:s, s:f, s:f, s:i}", "key", g[k].key, "start",
+                                                  g[k].start, "stop", g[k].stop, "count",
+                                                  g[k].count));
+        json_object_set_new(doc, "grid", grid);
+        print_json(doc);
+    } else if (!rc && !a.csv)
+        printf("kresling-crawl sweep: %s, engine %s, %ld points (%ld failed) in %.3f s\n", sc.file,
+               engine, n, failed, secs);
+    free(rows);
+    return rc;
+}
+
 static int run(int argc, char **argv)
 {
     if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") ||
@@ -296,6 +393,8 @@ static int run(int argc, char **argv)
         return cmd_path(argc - 2, argv + 2);
     if (!strcmp(argv[1], "run"))
         return cmd_run(argc - 2, argv + 2);
+    if (!strcmp(argv[1], "sweep"))
+        return cmd_sweep(argc - 2, argv + 2);
     if (!strcmp(argv[1], "schema")) {
         int md = argc > 2 && !strcmp(argv[2], "--markdown");
         if (argc > 2 + md) {

@@ -1,0 +1,214 @@
+/* `crawl sweep` (see sweep.h). */
+#include "sim/sweep.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "model/status.h"
+#include "sim/run.h"
+#include "sim/schema.h"
+
+int kc_grid_parse(const char *spec, kc_grid *g, char *err, size_t n)
+{
+    memset(g, 0, sizeof *g);
+    const char *eq = strchr(spec, '=');
+    char pat[160], rest[256], *end;
+    if (!eq || (size_t)(eq - spec) >= sizeof g->key || strlen(eq + 1) >= sizeof rest) {
+        snprintf(err, n, "--grid %s: expected KEY=START:STOP:COUNT", spec);
+        return KC_ESCENE;
+    }
+    memcpy(g->key, spec, (size_t)(eq - spec));
+    const kc_schema_entry *e = NULL;
+    if (kc_schema_pattern(g->key, pat, sizeof pat) == 0)
+        e = kc_schema_find(pat);
+    if (!e || (e->type != KC_TYPE_FLOAT && e->type != KC_TYPE_INT)) {
+        snprintf(err, n, "--grid %s: %s is not a numeric scene key (see crawl schema)", spec,
+                 g->key);
+        return KC_ESCENE;
+    }
+    g->is_int = e->type == KC_TYPE_INT;
+    strcpy(rest, eq + 1);
+    double v[3];
+    char *p = rest;
+    for (int k = 0; k < 3; k++) {
+        char *colon = strchr(p, ':');
+        if ((k < 2) != (colon != NULL)) {
+            snprintf(err, n, "--grid %s: expected KEY=START:STOP:COUNT", spec);
+            return KC_ESCENE;
+        }
+        if (colon)
+            *colon = '\0';
+        v[k] = strtod(p, &end);
+        if (end == p || *end || !isfinite(v[k])) {
+            snprintf(err, n, "--grid %s: '%s' is not a finite number", spec, p);
+            return KC_ESCENE;
+        }
+        p = colon ? colon + 1 : p;
+    }
+    if (!(v[2] >= 1 && v[2] <= KC_SWEEP_MAX_POINTS && v[2] == floor(v[2]))) {
+        snprintf(err, n, "--grid %s: COUNT %g is not an integer in [1, %d]", spec, v[2],
+                 KC_SWEEP_MAX_POINTS);
+        return KC_ESCENE;
+    }
+    g->start = v[0];
+    g->stop = v[1];
+    g->count = (int)v[2];
+    for (int k = 0; g->is_int && k < g->count; k++) {
+        double x = kc_grid_value(g, k);
+        if (fabs(x - round(x)) > 1e-9 * fmax(1.0, fabs(x))) {
+            snprintf(err, n, "--grid %s: %s is an integer key, but point %d is %.10g", spec,
+                     g->key, k, x);
+            return KC_ESCENE;
+        }
+    }
+    return KC_OK;
+}
+
+double kc_grid_value(const kc_grid *g, int k)
+{
+    if (g->count == 1)
+        return g->start;
+    double x = g->start + (g->stop - g->start) * k / (g->count - 1);
+    return k == g->count - 1 ? g->stop : (g->is_int ? round(x) : x);
+}
+
+long kc_sweep_points(const kc_grid *g, int n_grids)
+{
+    long n = 1;
+    for (int k = 0; k < n_grids; k++)
+        n *= g[k].count;
+    return n;
+}
+
+/* One point: load, run, fill the row. */
+static void run_point(const char *scene, const char *const *sets, int n_sets, const kc_grid *g,
+                      int n_grids, const char *engine, long index, kc_sweep_row *row)
+{
+    memset(row, 0, sizeof *row);
+    row->gait_ideal = row->gait = NAN;
+    for (int s = 0; s < KC_MAX_SEGMENTS; s++)
+        row->slip[s] = NAN;
+    const char *all[KC_MAX_SEGMENTS * 8 + 64];
+    char buf[KC_SWEEP_MAX_GRIDS + 1][192];
+    int m = 0;
+    for (int k = 0; k < n_sets && m < 48; k++)
+        all[m++] = sets[k];
+    snprintf(buf[0], sizeof buf[0], "engine=%s", engine);
+    all[m++] = buf[0];
+    long rest = index;
+    for (int k = n_grids - 1; k >= 0; k--) { /* the first grid varies slowest */
+        int i = (int)(rest % g[k].count);
+        rest /= g[k].count;
+        row->value[k] = kc_grid_value(&g[k], i);
+        if (g[k].is_int)
+            snprintf(buf[k + 1], sizeof buf[k + 1], "%s=%.0f", g[k].key, row->value[k]);
+        else
+            snprintf(buf[k + 1], sizeof buf[k + 1], "%s=%.17g", g[k].key, row->value[k]);
+    }
+    for (int k = 0; k < n_grids; k++)
+        all[m++] = buf[k + 1];
+    kc_scene *sc = malloc(sizeof *sc);
+    if (!sc) {
+        row->status = KC_ENOMEM;
+        snprintf(row->error, sizeof row->error, "out of memory");
+        return;
+    }
+    row->status = kc_scene_load(sc, scene, all, m, row->error, sizeof row->error);
+    if (!row->status) {
+        kc_run_result r;
+        row->status = kc_run(sc, NULL, &r, row->error, sizeof row->error);
+        if (r.path_status >= 0) {
+            row->has_cycle = 1;
+            row->cls = r.cy.cls;
+            row->n_jumps[0] = r.n_jumps[0];
+            row->n_jumps[1] = r.n_jumps[1];
+            row->stroke = r.cy.stroke;
+            row->cutoff[0] = r.cy.cutoff[0];
+            row->cutoff[1] = r.cy.cutoff[1];
+        }
+        if (!row->status) {
+            row->gait_ideal = r.gait_ideal;
+            if (r.ode) {
+                row->gait = r.gait_mean;
+                for (int s = 0; s < sc->n_segments; s++)
+                    row->slip[s] = r.slip_axial[s];
+            }
+        }
+        kc_run_free(&r);
+    }
+    if (!row->status)
+        row->error[0] = '\0';
+    free(sc);
+}
+
+int kc_sweep_run(const char *scene, const char *const *sets, int n_sets, const kc_grid *g,
+                 int n_grids, const char *engine, kc_sweep_row *rows, FILE *progress, char *err,
+                 size_t n)
+{
+    kc_scene *sc = malloc(sizeof *sc);
+    if (!sc)
+        return KC_ENOMEM;
+    int st = kc_scene_load(sc, scene, sets, n_sets, err, n);
+    free(sc);
+    if (st)
+        return st;
+    long np = kc_sweep_points(g, n_grids), done = 0;
+    int parallel = strcmp(engine, "ode") != 0; /* ODE: one thread */
+#pragma omp parallel for schedule(dynamic, 4) if (parallel)
+    for (long k = 0; k < np; k++) {
+        run_point(scene, sets, n_sets, g, n_grids, engine, k, &rows[k]);
+        if (progress) {
+#pragma omp critical(kc_sweep_progress)
+            {
+                done++;
+                if (done == np || done % (np / 100 + 1) == 0)
+                    fprintf(progress, "\rsweep: %ld / %ld points", done, np);
+                if (done == np)
+                    fprintf(progress, "\n");
+            }
+        }
+    }
+    return KC_OK;
+}
+
+static void csv_num(FILE *f, double x)
+{
+    if (isfinite(x))
+        fprintf(f, ",%.10g", x);
+    else
+        fprintf(f, ",");
+}
+
+void kc_sweep_csv(FILE *f, const kc_grid *g, int n_grids, const kc_sweep_row *rows, long n_rows,
+                  int n_segments)
+{
+    for (int k = 0; k < n_grids; k++)
+        fprintf(f, "%s%s", k ? "," : "", g[k].key);
+    fprintf(f, ",status,error,n_stretch,n_compress,class,stroke_mm,cutoff_I_mm,cutoff_II_mm,"
+               "gait_ideal_mm,gait_mm");
+    for (int s = 0; s < n_segments; s++)
+        fprintf(f, ",slip%d_mm", s);
+    fprintf(f, "\n");
+    for (long r = 0; r < n_rows; r++) {
+        const kc_sweep_row *w = &rows[r];
+        for (int k = 0; k < n_grids; k++)
+            fprintf(f, "%s%.10g", k ? "," : "", w->value[k]);
+        fprintf(f, ",%s,\"", w->status ? "error" : "ok");
+        for (const char *c = w->error; *c; c++) /* CSV quoting: "" inside quotes */
+            fputs(*c == '"' ? "\"\"" : (char[2]){*c, 0}, f);
+        fprintf(f, "\"");
+        if (w->has_cycle) {
+            fprintf(f, ",%d,%d,%s", w->n_jumps[0], w->n_jumps[1], kc_cycle_class_name(w->cls));
+            csv_num(f, w->cls == KC_CYCLE_VALID ? w->stroke : NAN);
+            csv_num(f, w->cls == KC_CYCLE_VALID ? w->cutoff[0] : NAN);
+            csv_num(f, w->cls == KC_CYCLE_VALID ? w->cutoff[1] : NAN);
+        } else
+            fprintf(f, ",,,,,,");
+        csv_num(f, w->gait_ideal);
+        csv_num(f, w->gait);
+        for (int s = 0; s < n_segments; s++)
+            csv_num(f, w->slip[s]);
+        fprintf(f, "\n");
+    }
+}

@@ -1,0 +1,61 @@
+/* `crawl sweep`: a scene over the cartesian grid of some of its keys (paper figure 6d/6e).
+ *
+ * Each grid point is the scene loaded with the base overrides, then one KEY=VALUE per grid
+ * (exactly as --set), then run (kc_run, which solves the paths, the cycle and the crawl) with
+ * the chosen engine. A point that fails keeps its error text and the sweep goes on. Points are
+ * independent and each is deterministic, so the rows do not depend on how many threads run
+ * them (OpenMP, analytic engine only: ODE is initialised per process and not thread-safe).
+ * Row order: the first grid varies slowest. Units as in the scene (mm, s, g, N). */
+#ifndef KC_SWEEP_H
+#define KC_SWEEP_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+#include "sim/scene.h"
+
+#define KC_SWEEP_MAX_GRIDS 4
+#define KC_SWEEP_MAX_POINTS 1000000
+
+typedef struct {
+    char key[128];        /* a scalar scene key, as for --set */
+    double start, stop;   /* in the key's unit */
+    int count;            /* >= 1; 1: start only */
+    int is_int;           /* the key is an integer: every value must be one */
+} kc_grid;
+
+typedef struct {
+    double value[KC_SWEEP_MAX_GRIDS]; /* the point's grid values */
+    int status;           /* KC_OK or the failure (path or run) */
+    char error[512];      /* "" or the message */
+    int has_cycle;        /* two segments: the cycle fields are set */
+    int n_jumps[2];       /* discernible jumps: stretch, compress */
+    int cls;              /* kc_cycle_class */
+    double stroke;        /* mm */
+    double cutoff[2];     /* mm: I at c, II at d */
+    double gait_ideal;    /* mm per cycle, NAN unless the run succeeded */
+    double gait;          /* mm per cycle (ode engine), NAN otherwise */
+    double slip[KC_MAX_SEGMENTS]; /* mm per cycle along the pipe, per segment (ode), NAN */
+} kc_sweep_row;
+
+/* Parse "KEY=START:STOP:COUNT" (COUNT >= 1; KEY a scalar key of the schema). KC_ESCENE with a
+ * message naming the spec when malformed. */
+int kc_grid_parse(const char *spec, kc_grid *g, char *err, size_t n);
+
+/* Run every point: rows[] must hold the product of the counts. engine: "analytic" or "ode".
+ * progress: NULL or a terminal stream for a progress line. Returns KC_OK (failed points are
+ * reported in their rows), or KC_ESCENE when the base scene itself does not load. */
+int kc_sweep_run(const char *scene, const char *const *sets, int n_sets, const kc_grid *g,
+                 int n_grids, const char *engine, kc_sweep_row *rows, FILE *progress, char *err,
+                 size_t n);
+
+long kc_sweep_points(const kc_grid *g, int n_grids);
+double kc_grid_value(const kc_grid *g, int k);
+
+/* The CSV: one column per grid key (named by the key), then status, error, n_stretch,
+ * n_compress, class, stroke_mm, cutoff_I_mm, cutoff_II_mm, gait_ideal_mm, gait_mm,
+ * slip{i}_mm for the n_segments segments. */
+void kc_sweep_csv(FILE *f, const kc_grid *g, int n_grids, const kc_sweep_row *rows, long n_rows,
+                  int n_segments);
+
+#endif
