@@ -14,13 +14,14 @@ pkg_check_modules(LIBCONFIG REQUIRED IMPORTED_TARGET libconfig)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
 find_package(OpenMP REQUIRED COMPONENTS C)
+find_package(MPI REQUIRED COMPONENTS C) # crawl sweep under mpirun (sim/sweep_mpi.c, crawl only)
 
 set(KC_WARNINGS -Wall -Wextra -pedantic -Wshadow -Wconversion -Werror=implicit-function-declaration)
 set(KC_SAN_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
 option(KC_SANITIZE_TESTS "Also build and run every test under ASan+UBSan" ON)
 
 set(KC_MODEL_SOURCES model/status.c model/kresling.c model/chain.c model/cycle.c model/anchor.c model/gait.c)
-set(KC_SIM_SOURCES sim/scene.c sim/schema.c sim/report.c sim/world.c sim/drive.c sim/run.c sim/sweep.c)
+set(KC_SIM_SOURCES sim/scene.c sim/schema.c sim/report.c sim/world.c sim/drive.c sim/run.c sim/sweep.c sim/compare.c sim/fit.c)
 
 # kc_add_libs(SUFFIX FLAGS...): the model and sim libraries, once per build flavour.
 function(kc_add_libs suffix)
@@ -36,15 +37,15 @@ function(kc_add_libs suffix)
 endfunction()
 
 kc_add_libs("")
-add_executable(crawl sim/crawl.c)
+add_executable(crawl sim/crawl.c sim/sweep_mpi.c)
 target_compile_options(crawl PRIVATE ${KC_WARNINGS})
-target_link_libraries(crawl PRIVATE kc_sim)
+target_link_libraries(crawl PRIVATE kc_sim MPI::MPI_C)
 
 if(KC_SANITIZE_TESTS)
   kc_add_libs("_san" ${KC_SAN_FLAGS})
-  add_executable(crawl_san sim/crawl.c)
+  add_executable(crawl_san sim/crawl.c sim/sweep_mpi.c)
   target_compile_options(crawl_san PRIVATE ${KC_WARNINGS} ${KC_SAN_FLAGS})
-  target_link_libraries(crawl_san PRIVATE kc_sim_san)
+  target_link_libraries(crawl_san PRIVATE kc_sim_san MPI::MPI_C)
 endif()
 
 foreach(b bench_path bench_run)

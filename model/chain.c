@@ -2,6 +2,7 @@
 #include "model/chain.h"
 
 #include <float.h>
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -401,13 +402,15 @@ static void trk_from_lengths(trk *t, const double *x, double lt)
             m++;
         }
     }
-    /* a segment resting on a stop with a vanishing reaction counts as free */
+    /* a segment resting on a stop with a vanishing reaction counts as free, unless its
+     * stiffness there is negative (lambda = 1 at L0: E'' = -inf): free it would be unstable,
+     * the stop holds it */
     double F = m ? Fsum / m : NAN;
     for (int i = 0; i < c->n; i++) {
         if (!t->stop[i] || isnan(F))
             continue;
-        double Fi = seg_F(&c->seg[i], stop_len(&c->seg[i], t->stop[i]));
-        if (fabs(Fi - F) <= tol_force(c)) {
+        double ls = stop_len(&c->seg[i], t->stop[i]), Fi = seg_F(&c->seg[i], ls);
+        if (fabs(Fi - F) <= tol_force(c) && !(seg_h(&c->seg[i], ls) < 0.0)) {
             t->br[i] = t->stop[i] < 0 ? 0 : seg_n_intervals(&c->seg[i]) - 1;
             t->stop[i] = 0;
         }
@@ -747,12 +750,10 @@ static double kick_length(const kc_chain *c, const double *x0, const double *v, 
 
 /* The projected gradient flow dx/dtau = -(g - mean_free g) / F_scale at fixed total length,
  * with the stops as one-sided constraints (free set recomputed at every evaluation). */
-static int flow_rhs(double tau, const double y[], double dydt[], void *ctx)
+static int flow_set(const kc_chain *c, const double y[], double *g, int *in, double *gbar)
 {
-    const kc_chain *c = ctx;
-    double g[KC_CHAIN_MAX], sum = 0.0;
-    int in[KC_CHAIN_MAX], m = 0;
-    (void)tau;
+    double sum = 0.0;
+    int m = 0;
     for (int i = 0; i < c->n; i++) {
         double yi = fmin(fmax(y[i], c->seg[i].lo), c->seg[i].hi);
         g[i] = seg_F(&c->seg[i], yi);
@@ -762,31 +763,73 @@ static int flow_rhs(double tau, const double y[], double dydt[], void *ctx)
             m++;
         }
     }
-    double gbar = m ? sum / m : 0.0;
+    *gbar = m ? sum / m : 0.0;
     for (int pass = 0; pass < 2; pass++) /* stops whose reaction the free set overcomes */
         for (int i = 0; i < c->n; i++)
-            if (!in[i] && m && (y[i] <= c->seg[i].lo ? g[i] < gbar : g[i] > gbar)) {
+            if (!in[i] && m && (y[i] <= c->seg[i].lo ? g[i] < *gbar : g[i] > *gbar)) {
                 in[i] = 1;
                 sum += g[i];
-                gbar = sum / ++m;
+                *gbar = sum / ++m;
             }
+    return m;
+}
+
+static int flow_rhs(double tau, const double y[], double dydt[], void *ctx)
+{
+    const kc_chain *c = ctx;
+    double g[KC_CHAIN_MAX], gbar;
+    int in[KC_CHAIN_MAX], m = flow_set(c, y, g, in, &gbar);
+    (void)tau;
     for (int i = 0; i < c->n; i++)
         dydt[i] = in[i] && m > 1 ? -(g[i] - gbar) / c->force_scale : 0.0;
     return GSL_SUCCESS;
 }
 
-static int gradient_flow(const kc_chain *c, double *x)
+/* Its Jacobian on the current free set (row-major): -(h_i d_ij - h_j / m) / F_scale, with
+ * h_i = 0 on and beyond a stop (the force is clamped there). */
+static int flow_jac(double tau, const double y[], double *dfdy, double dfdt[], void *ctx)
 {
-    gsl_odeiv2_system sys = {flow_rhs, NULL, (size_t)c->n, (void *)c};
-    gsl_odeiv2_step *step = gsl_odeiv2_step_alloc(gsl_odeiv2_step_rkf45, (size_t)c->n);
-    gsl_odeiv2_control *ctl = gsl_odeiv2_control_y_new(1e-10, 0.0);
-    gsl_odeiv2_evolve *ev = gsl_odeiv2_evolve_alloc((size_t)c->n);
-    int st = step && ctl && ev ? KC_ENOCONV : KC_ENOMEM;
+    const kc_chain *c = ctx;
+    int n = c->n;
+    double g[KC_CHAIN_MAX], h[KC_CHAIN_MAX], gbar;
+    int in[KC_CHAIN_MAX], m = flow_set(c, y, g, in, &gbar);
+    (void)tau;
+    for (int i = 0; i < n; i++) {
+        h[i] = y[i] > c->seg[i].lo && y[i] < c->seg[i].hi ? seg_h(&c->seg[i], y[i]) : 0.0;
+        if (!isfinite(h[i])) /* lambda = 1 next to its contracted stop */
+            h[i] = copysign(1e6 * c->force_scale, h[i]);
+    }
+    for (int i = 0; i < n; i++) {
+        dfdt[i] = 0.0;
+        for (int j = 0; j < n; j++)
+            dfdy[i * n + j] = in[i] && in[j] && m > 1
+                                  ? -((i == j ? h[i] : 0.0) - h[j] / m) / c->force_scale
+                                  : 0.0;
+    }
+    return GSL_SUCCESS;
+}
+
+/* Integrate the flow from x until it comes to rest (explicit RKF45, or implicit = 1: the
+ * A-stable Gauss-Legendre rk4imp with the Jacobian, its steps kept below the growth time of
+ * the unstable direction so that it still leaves a saddle). */
+static int flow_run(const kc_chain *c, double *x, int implicit)
+{
+    gsl_odeiv2_system sys = {flow_rhs, flow_jac, (size_t)c->n, (void *)c};
+    gsl_odeiv2_driver *drv = gsl_odeiv2_driver_alloc_y_new(
+        &sys, implicit ? gsl_odeiv2_step_rk4imp : gsl_odeiv2_step_rkf45, 1e-3, 1e-10, 0.0);
+    int st = drv ? KC_ENOCONV : KC_ENOMEM;
     double tau = 0.0, h = 1e-3, lt = 0.0, dydt[KC_CHAIN_MAX];
     for (int i = 0; i < c->n; i++)
         lt += x[i];
     for (int it = 0; st == KC_ENOCONV && it < 100000; it++) {
-        if (gsl_odeiv2_evolve_apply(ev, ctl, step, &sys, &tau, 1e12, &h, x) != GSL_SUCCESS)
+        double hneg = 0.0;
+        for (int i = 0; implicit && i < c->n; i++)
+            if (x[i] > c->seg[i].lo && x[i] < c->seg[i].hi)
+                hneg = fmax(hneg, -seg_h(&c->seg[i], x[i]));
+        if (hneg > 0.0 && isfinite(hneg))
+            h = fmin(h, c->force_scale / hneg);
+        if (gsl_odeiv2_evolve_apply(drv->e, drv->c, drv->s, &sys, &tau, 1e12, &h, x) !=
+            GSL_SUCCESS)
             break;
         fix_sum(c, x, lt);
         flow_rhs(tau, x, dydt, (void *)c);
@@ -796,9 +839,23 @@ static int gradient_flow(const kc_chain *c, double *x)
         if (speed <= 1e-7) /* near a minimum: Newton in descend() takes over */
             st = KC_OK;
     }
-    gsl_odeiv2_evolve_free(ev);
-    gsl_odeiv2_control_free(ctl);
-    gsl_odeiv2_step_free(step);
+    if (drv)
+        gsl_odeiv2_driver_free(drv);
+    return st;
+}
+
+/* The explicit stepper first; where the segments' stiffnesses differ by orders of magnitude
+ * (N = 3 next to N = 24, lambda near 1 next to lambda near 0.5) the flow is stiff and its
+ * step limit is not enough: then again from the start, implicitly. */
+static int gradient_flow(const kc_chain *c, double *x)
+{
+    double x0[KC_CHAIN_MAX];
+    memcpy(x0, x, (size_t)c->n * sizeof *x);
+    int st = flow_run(c, x, 0);
+    if (st == KC_ENOCONV) {
+        memcpy(x, x0, (size_t)c->n * sizeof *x);
+        st = flow_run(c, x, 1);
+    }
     return st;
 }
 
@@ -879,14 +936,20 @@ static int land(trk *t, const int *released)
         kc_sample s;
         trk_sample(t, &s);
         double hmin = INFINITY, scale = 0.0;
+        int onto_stop = 0;
         for (int i = 0; i < n; i++) {
+            onto_stop |= !start.stop[i] && t->stop[i] && !released[i];
             moved = fmax(moved, fabs(t->l[i] - x0[i]));
             scale = fmax(scale, c->seg[i].hi - c->seg[i].lo);
             if (!t->stop[i])
                 hmin = fmin(hmin, fabs(seg_h(&c->seg[i], t->l[i])));
         }
-        /* a landing must be a strict minimum, not a marginal point on an inflection */
-        if (s.stable && moved > 1e-6 * (1.0 + lt) && hmin > 1e-9 * c->force_scale / scale)
+        /* a landing must be a strict minimum, not a marginal point on an inflection, and
+         * must have gone somewhere: moved beyond rounding, or onto a stop (a fold within
+         * rounding of a stop, as next to a lambda = 1 segment at L0, is a real but minute
+         * jump) */
+        if (s.stable && (moved > 1e-12 * (1.0 + lt) || onto_stop) &&
+            hmin > 1e-9 * c->force_scale / scale)
             return KC_OK;
         st = KC_EUNSTABLE;
         if (released[0] || released[n - 1] || n > 2) /* (no second side for a release) */
@@ -1346,8 +1409,10 @@ int kc_path_trace(const kc_chain *c, int direction, const kc_path_opts *o, kc_pa
     p->direction = direction;
     p->lt_start = direction > 0 ? c->lt_contracted : c->lt_extended;
     p->lt_end = direction > 0 ? c->lt_extended : c->lt_contracted;
-    if (!o->exact && !(o->step > 0.0))
-        return KC_EDOM;
+    /* stepping needs a step; the step grid must be countable (an int) */
+    if ((!o->exact && !(o->step > 0.0)) ||
+        (o->step > 0.0 && !(fabs(p->lt_end - p->lt_start) / o->step < (double)(INT_MAX - 1))))
+        return p->status = KC_EDOM;
     int st = o->exact ? trace_exact(c, direction, o, p) : trace_stepping(c, direction, o, p);
     /* the invariants hold to solver precision on the exact paths; stepping reports its
      * residual (its minimiser stops at the tolerance of a plain descent) */

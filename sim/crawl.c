@@ -11,7 +11,9 @@
 #include "sim/report.h"
 #include "sim/run.h"
 #include "sim/scene.h"
+#include "sim/fit.h"
 #include "sim/sweep.h"
+#include "sim/sweep_mpi.h"
 
 /* Exit statuses: the one place they are defined (README and --help quote this table). */
 #define KC_EXIT_TABLE(X)                                                                           \
@@ -45,6 +47,14 @@ static void usage(FILE *f)
           "      The scene over the cartesian grid of the keys (first grid slowest): per\n"
           "      point the jumps, cycle class, stroke, cut-offs, ideal gait and (ode) gait and\n"
           "      slip; failed points keep their error. Parallel (OpenMP) with analytic.\n"
+          "  crawl compare SCENE --measured FILE.csv [--period S] [--set KEY=VALUE]... [--json]\n"
+          "      A measured head position against time (CSV: t_s, head_mm[, tail_mm]) split\n"
+          "      into cycles beside the simulation: gait, speed, cycle time, per-cycle gaits\n"
+          "      and the RMS trajectory error.\n"
+          "  crawl fit SCENE --free KEY[:LO:HI]... [--measured FILE.csv] [--period S]\n"
+          "            [--set KEY=VALUE]... [--out FITTED.cfg] [--json]\n"
+          "      Fit scene keys to the measured record (or to the scene's measured values)\n"
+          "      by GSL nonlinear least squares; reports identifiability, writes the scene.\n"
           "  crawl schema [--markdown]\n"
           "      Every scene key with type, unit, default and allowed range.\n"
           "  crawl --help\n\n"
@@ -70,8 +80,9 @@ static void print_json(json_t *doc)
 /* Options of `path` and `run`; each command accepts the ones named in its `allowed`. */
 typedef struct {
     const char *cmd, *scene, *csv, *landscape, *trace, *cycles_csv, *cycles, *engine;
-    const char *sets[256], *grids[KC_SWEEP_MAX_GRIDS];
-    int n_sets, n_grids, json;
+    const char *measured, *period, *out;
+    const char *sets[256], *grids[KC_SWEEP_MAX_GRIDS], *frees[KC_FIT_MAX_FREE];
+    int n_sets, n_grids, n_frees, json;
 } cmd_args;
 
 static int parse_args(const char *cmd, const char *allowed, int argc, char **argv, cmd_args *a)
@@ -102,8 +113,19 @@ static int parse_args(const char *cmd, const char *allowed, int argc, char **arg
             a->grids[a->n_grids++] = argv[++i];
             continue;
         }
+        if (known && !strcmp(s, "--free") && more) {
+            if (a->n_frees == KC_FIT_MAX_FREE) {
+                fprintf(stderr, "crawl: too many --free options (at most %d)\n", KC_FIT_MAX_FREE);
+                return -1;
+            }
+            a->frees[a->n_frees++] = argv[++i];
+            continue;
+        }
         if (known && more)
             value = !strcmp(s, "--csv")          ? &a->csv
+                    : !strcmp(s, "--measured")   ? &a->measured
+                    : !strcmp(s, "--period")     ? &a->period
+                    : !strcmp(s, "--out")        ? &a->out
                     : !strcmp(s, "--engine")     ? &a->engine
                     : !strcmp(s, "--landscape")  ? &a->landscape
                     : !strcmp(s, "--trace")      ? &a->trace
@@ -339,10 +361,14 @@ static int cmd_sweep(int argc, char **argv)
         return EXIT_SOLVER;
     }
     double t0 = kc_wall_time();
-    int st = kc_sweep_run(a.scene, a.sets, a.n_sets, g, a.n_grids, engine, rows,
-                          isatty(fileno(stderr)) ? stderr : NULL, err, sizeof err);
+    int st = kc_sweep_mpi_run(a.scene, a.sets, a.n_sets, g, a.n_grids, engine, rows,
+                              isatty(fileno(stderr)) ? stderr : NULL, err, sizeof err);
     double secs = kc_wall_time() - t0;
     int rc = st ? EXIT_USAGE : EXIT_OK;
+    if (kc_sweep_mpi_rank() != 0) { /* under mpirun rank 0 alone writes (sim/sweep_mpi.h) */
+        free(rows);
+        return rc;
+    }
     if (st)
         fprintf(stderr, "crawl: %s\n", err);
     if (!rc && a.csv && strcmp(a.csv, "-")) {
@@ -378,6 +404,207 @@ static int cmd_sweep(int argc, char **argv)
     return rc;
 }
 
+/* --period SECONDS: > 0 and finite, else -1 (message printed). 0 when not given. */
+static double period_arg(const char *cmd, const char *s)
+{
+    if (!s)
+        return 0.0;
+    char *end;
+    double v = strtod(s, &end);
+    if (end == s || *end || !isfinite(v) || !(v > 0)) {
+        fprintf(stderr, "crawl %s: --period %s: expected a time in s > 0\n", cmd, s);
+        return -1.0;
+    }
+    return v;
+}
+
+static json_t *sim_meas(double sim, double meas)
+{
+    return json_pack("{s:o, s:o, s:o}", "simulated", kc_json_num(sim), "measured",
+                     kc_json_num(meas), "error",
+                     kc_json_num(meas != 0 ? (sim - meas) / meas : NAN));
+}
+
+static int cmd_compare(int argc, char **argv)
+{
+    cmd_args a;
+    if (parse_args("compare", "--json --set --measured --period", argc, argv, &a)) {
+        usage(stderr);
+        return EXIT_USAGE;
+    }
+    double period = period_arg("compare", a.period);
+    if (period < 0)
+        return EXIT_USAGE;
+    if (!a.measured) {
+        fprintf(stderr, "crawl compare: --measured FILE.csv is required\n");
+        return EXIT_USAGE;
+    }
+    static kc_scene sc;
+    char err[1024];
+    if (kc_scene_load(&sc, a.scene, a.sets, a.n_sets, err, sizeof err) != KC_OK) {
+        fprintf(stderr, "crawl: %s\n", err);
+        return EXIT_USAGE;
+    }
+    kc_measured m;
+    if (kc_measured_read(a.measured, &m, err, sizeof err)) {
+        fprintf(stderr, "crawl: %s\n", err);
+        return EXIT_USAGE;
+    }
+    kc_comparison c;
+    int st = kc_compare(&sc, &m, period, &c, err, sizeof err);
+    if (st) {
+        fprintf(stderr, "crawl: %s: %s\n", st == KC_ESCENE ? a.measured : sc.file, err);
+        kc_measured_free(&m);
+        kc_comparison_free(&c);
+        return st == KC_ESCENE ? EXIT_USAGE : EXIT_SOLVER;
+    }
+    double dur = m.t[m.n - 1] - m.t[0];
+    if (a.json) {
+        json_t *doc = json_pack("{s:s, s:s, s:i, s:o}", "scene", sc.file, "measured_file",
+                                a.measured, "samples", m.n, "duration", kc_json_num(dur));
+        json_object_set_new(doc, "period", kc_json_num(c.period));
+        json_object_set_new(doc, "period_source", json_string(c.period_source));
+        json_object_set_new(doc, "offset", kc_json_num(c.offset));
+        json_object_set_new(doc, "cycles", json_integer(c.n_cycles));
+        json_object_set_new(doc, "gait", sim_meas(c.sim_gait, c.gait_mean));
+        json_object_set_new(doc, "speed", sim_meas(c.sim_speed, c.speed));
+        json_object_set_new(doc, "cycle_time", sim_meas(c.sim_cycle_time, c.period));
+        json_object_set_new(doc, "trajectory_rms", kc_json_num(c.trajectory_rms));
+        json_t *per = json_array();
+        for (int k = 0; k < c.n_cycles; k++)
+            json_array_append_new(
+                per, json_pack("{s:i, s:o, s:o, s:o}", "cycle", k, "start",
+                               kc_json_num(m.t[0] + c.offset + k * c.period), "measured",
+                               kc_json_num(c.gait[k]), "simulated",
+                               kc_json_num(k < c.run.n_cycles ? c.run.cycle[k].gait : NAN)));
+        json_object_set_new(doc, "per_cycle", per);
+        json_t *ph = json_array(), *pm = json_array(), *ps = json_array();
+        for (int j = 0; j <= KC_COMPARE_PHASES; j++) {
+            json_array_append_new(ph, kc_json_num((double)j / KC_COMPARE_PHASES));
+            json_array_append_new(pm, kc_json_num(c.profile[j]));
+            json_array_append_new(ps, kc_json_num(c.sim_profile[j]));
+        }
+        json_object_set_new(doc, "profile", json_pack("{s:o, s:o, s:o}", "phase", ph, "measured",
+                                                      pm, "simulated", ps));
+        print_json(doc);
+    } else {
+        printf("kresling-crawl compare: %s against %s (%d samples over %.4g s)\n", sc.file,
+               a.measured, m.n, dur);
+        printf("cycle time %.6g s (%s); %d full cycles from %.4g s after the first sample "
+               "(aligned with the simulation)\n\n", c.period, c.period_source, c.n_cycles,
+               c.offset);
+        printf("  %-16s %12s %12s %9s\n", "", "simulated", "measured", "error");
+        printf("  %-16s %12.4f %12.4f %+8.1f%%\n", "gait (mm)", c.sim_gait, c.gait_mean,
+               100.0 * (c.sim_gait - c.gait_mean) / c.gait_mean);
+        printf("  %-16s %12.4f %12.4f %+8.1f%%\n", "speed (mm/s)", c.sim_speed, c.speed,
+               100.0 * (c.sim_speed - c.speed) / c.speed);
+        printf("  %-16s %12.4f %12.4f %+8.1f%%\n", "cycle time (s)", c.sim_cycle_time, c.period,
+               100.0 * (c.sim_cycle_time - c.period) / c.period);
+        printf("  gait per cycle (mm), measured / simulated:");
+        for (int k = 0; k < c.n_cycles; k++)
+            printf(" %.3f/%.3f", c.gait[k], k < c.run.n_cycles ? c.run.cycle[k].gait : NAN);
+        printf("\n  trajectory RMS (head advance within a cycle, over cycles and phases): %.4f mm\n",
+               c.trajectory_rms);
+    }
+    kc_measured_free(&m);
+    kc_comparison_free(&c);
+    return EXIT_OK;
+}
+
+static int cmd_fit(int argc, char **argv)
+{
+    cmd_args a;
+    if (parse_args("fit", "--json --set --measured --period --free --out", argc, argv, &a)) {
+        usage(stderr);
+        return EXIT_USAGE;
+    }
+    double period = period_arg("fit", a.period);
+    if (period < 0)
+        return EXIT_USAGE;
+    if (a.n_frees == 0) {
+        fprintf(stderr, "crawl fit: at least one --free KEY[:LO:HI]\n");
+        return EXIT_USAGE;
+    }
+    static kc_fit_result r;
+    char err[1024];
+    memset(&r, 0, sizeof r);
+    r.n_free = a.n_frees;
+    for (int i = 0; i < a.n_frees; i++)
+        if (kc_fit_parse(a.frees[i], &r.p[i], err, sizeof err)) {
+            fprintf(stderr, "crawl: %s\n", err);
+            return EXIT_USAGE;
+        }
+    kc_measured m;
+    if (a.measured && kc_measured_read(a.measured, &m, err, sizeof err)) {
+        fprintf(stderr, "crawl: %s\n", err);
+        return EXIT_USAGE;
+    }
+    int st = kc_fit(a.scene, a.sets, a.n_sets, a.measured ? &m : NULL, period, &r, err, sizeof err);
+    if (a.measured)
+        kc_measured_free(&m);
+    if (st) {
+        fprintf(stderr, "crawl: %s\n", err);
+        return st == KC_ESCENE ? EXIT_USAGE : EXIT_SOLVER;
+    }
+    int rc = EXIT_OK;
+    if (a.out) { /* the scene with the fitted values */
+        const char *sets[256 + KC_FIT_MAX_FREE];
+        char buf[KC_FIT_MAX_FREE][192];
+        int ns = 0;
+        for (int k = 0; k < a.n_sets; k++)
+            sets[ns++] = a.sets[k];
+        for (int i = 0; i < r.n_free; i++) {
+            snprintf(buf[i], sizeof buf[i], "%s=%.17g", r.p[i].key, r.p[i].value);
+            sets[ns++] = buf[i];
+        }
+        if (kc_scene_write(a.scene, sets, ns, a.out, err, sizeof err)) {
+            fprintf(stderr, "crawl: %s\n", err);
+            rc = EXIT_SOLVER;
+        }
+    }
+    if (a.json) {
+        json_t *doc = json_pack("{s:s, s:s}", "scene", a.scene, "target",
+                                a.measured ? a.measured : "measured summary of the scene");
+        json_t *ps = json_array();
+        for (int i = 0; i < r.n_free; i++) {
+            const kc_fit_param *q = &r.p[i];
+            json_array_append_new(
+                ps, json_pack("{s:s, s:o, s:o, s:o, s:o, s:o, s:o, s:b, s:s}", "key", q->key,
+                              "initial", kc_json_num(q->initial), "value",
+                              kc_json_num(q->value), "lo", kc_json_num(q->lo), "hi",
+                              kc_json_num(q->hi), "std_error",
+                              kc_json_num(q->std_error), "sensitivity",
+                              kc_json_num(q->sensitivity), "identifiable", q->identifiable,
+                              "why", q->why));
+        }
+        json_object_set_new(doc, "parameters", ps);
+        json_object_set_new(doc, "residuals", json_integer(r.n_residuals));
+        json_object_set_new(doc, "ssr_initial", kc_json_num(r.ssr0));
+        json_object_set_new(doc, "ssr", kc_json_num(r.ssr));
+        json_object_set_new(doc, "rms", kc_json_num(r.rms));
+        json_object_set_new(doc, "iterations", json_integer(r.iterations));
+        json_object_set_new(doc, "evaluations", json_integer(r.evaluations));
+        json_object_set_new(doc, "stop", json_string(r.stop));
+        json_object_set_new(doc, "out", a.out && !rc ? json_string(a.out) : json_null());
+        print_json(doc);
+    } else {
+        printf("kresling-crawl fit: %s to %s; %d residuals (mm), %d iterations, %d simulations "
+               "(%s)\n", a.scene, a.measured ? a.measured : "the scene's measured values",
+               r.n_residuals, r.iterations, r.evaluations, r.stop);
+        printf("  residual RMS %.6g mm (initially %.6g mm)\n", r.rms, sqrt(r.ssr0 / r.n_residuals));
+        for (int i = 0; i < r.n_free; i++) {
+            const kc_fit_param *q = &r.p[i];
+            printf("  %-24s %.10g (from %.10g, in [%.6g, %.6g]) +- %.3g: %s%s%s\n", q->key,
+                   q->value, q->initial, q->lo, q->hi, q->std_error,
+                   q->identifiable ? "identifiable" : "NOT identifiable", q->why[0] ? ": " : "",
+                   q->why);
+        }
+        if (a.out && !rc)
+            printf("  fitted scene written to %s\n", a.out);
+    }
+    return rc;
+}
+
 static int run(int argc, char **argv)
 {
     if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") ||
@@ -394,7 +621,11 @@ static int run(int argc, char **argv)
     if (!strcmp(argv[1], "run"))
         return cmd_run(argc - 2, argv + 2);
     if (!strcmp(argv[1], "sweep"))
-        return cmd_sweep(argc - 2, argv + 2);
+        return kc_sweep_mpi_main(cmd_sweep, argc - 2, argv + 2, EXIT_SOLVER);
+    if (!strcmp(argv[1], "compare"))
+        return cmd_compare(argc - 2, argv + 2);
+    if (!strcmp(argv[1], "fit"))
+        return cmd_fit(argc - 2, argv + 2);
     if (!strcmp(argv[1], "schema")) {
         int md = argc > 2 && !strcmp(argv[2], "--markdown");
         if (argc > 2 + md) {

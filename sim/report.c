@@ -64,6 +64,11 @@ static json_t *num(double x)
     return isfinite(x) ? json_real(x) : json_null();
 }
 
+json_t *kc_json_num(double x)
+{
+    return num(x);
+}
+
 static json_t *lengths(const double *l, int n)
 {
     json_t *a = json_array();
@@ -379,10 +384,45 @@ int kc_write_segment_csv(const kc_report *r, const char *file, char *err, size_t
     return kc_out_commit(&o, err, errlen);
 }
 
+int kc_landscape_init(kc_landscape *g, const kc_report *r, const kc_chain *c, char *err,
+                      size_t errlen)
+{
+    if (!r->cycle) {
+        snprintf(err, errlen, "the energy landscape needs exactly 2 segments (the scene has %d)",
+                 r->scene->n_segments);
+        return KC_EDOM;
+    }
+    g->c = c;
+    g->I = r->cycle->seg_I;
+    g->II = r->cycle->seg_II;
+    g->n_lt = r->scene->landscape_n_lt;
+    g->n_l = r->scene->landscape_n_l;
+    g->lt0 = c->lt_contracted;
+    g->lt1 = c->lt_extended;
+    g->l0 = c->seg[g->I].lo;
+    g->l1 = c->seg[g->I].hi;
+    return KC_OK;
+}
+
+int kc_landscape_point(const kc_landscape *g, int a, int b, double *lt, double l[2], double *E)
+{
+    const kc_segment *sII = &g->c->seg[g->II];
+    *lt = g->lt0 + (g->lt1 - g->lt0) * a / (g->n_lt - 1);
+    l[g->I] = g->l0 + (g->l1 - g->l0) * b / (g->n_l - 1);
+    l[g->II] = *lt - l[g->I];
+    if (l[g->II] < sII->lo || l[g->II] > sII->hi) {
+        *E = NAN;
+        return 0; /* infeasible: outside the stops of segment II */
+    }
+    *E = kc_chain_energy(g->c, l);
+    return 1;
+}
+
 int kc_write_landscape_csv(const kc_report *r, const kc_chain *c, const char *file, char *err,
                            size_t errlen)
 {
-    if (!r->cycle) {
+    kc_landscape g;
+    if (kc_landscape_init(&g, r, c, err, errlen)) {
         snprintf(err, errlen, "--landscape needs exactly 2 segments (the scene has %d)",
                  r->scene->n_segments);
         return KC_EDOM;
@@ -391,22 +431,13 @@ int kc_write_landscape_csv(const kc_report *r, const kc_chain *c, const char *fi
     int st = kc_out_open(&o, file, err, errlen);
     if (st)
         return st;
-    int I = r->cycle->seg_I, II = r->cycle->seg_II;
-    const kc_segment *sI = &c->seg[I], *sII = &c->seg[II];
-    int nt = r->scene->landscape_n_lt, nl = r->scene->landscape_n_l;
-    double lt0 = c->lt_contracted, lt1 = c->lt_extended;
     fprintf(o.f, "lt_mm,lI_mm,lII_mm,energy_Nmm\n");
-    for (int a = 0; a < nt; a++) {
-        double lt = lt0 + (lt1 - lt0) * a / (nt - 1);
-        for (int b = 0; b < nl; b++) {
-            double l[2];
-            l[I] = sI->lo + (sI->hi - sI->lo) * b / (nl - 1);
-            l[II] = lt - l[I];
-            if (l[II] < sII->lo || l[II] > sII->hi)
-                continue; /* infeasible: outside the stops of segment II */
-            fprintf(o.f, "%.10g,%.10g,%.10g,%.12g\n", lt, l[I], l[II], kc_chain_energy(c, l));
+    for (int a = 0; a < g.n_lt; a++)
+        for (int b = 0; b < g.n_l; b++) {
+            double lt, l[2], E;
+            if (kc_landscape_point(&g, a, b, &lt, l, &E))
+                fprintf(o.f, "%.10g,%.10g,%.10g,%.12g\n", lt, l[g.I], l[g.II], E);
         }
-    }
     return kc_out_commit(&o, err, errlen);
 }
 

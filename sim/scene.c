@@ -696,3 +696,30 @@ int kc_scene_load(kc_scene *sc, const char *file, const char *const *sets, int n
     config_destroy(&cfg);
     return rc;
 }
+
+int kc_scene_write(const char *file, const char *const *sets, int n_sets, const char *out,
+                   char *err, size_t errlen)
+{
+    kc_scene *sc = malloc(sizeof *sc);
+    if (!sc) {
+        snprintf(err, errlen, "out of memory");
+        return KC_ENOMEM;
+    }
+    load_ctx c = {sc, file, err, errlen};
+    config_t cfg;
+    if (errlen > 0)
+        err[0] = '\0';
+    memset(sc, 0, sizeof *sc);
+    config_init(&cfg);
+    int rc = load(&c, &cfg, sets, n_sets);
+    char tmp[1100];
+    snprintf(tmp, sizeof tmp, "%s.tmp", out);
+    if (rc == KC_OK && (config_write_file(&cfg, tmp) != CONFIG_TRUE || rename(tmp, out) != 0)) {
+        snprintf(err, errlen, "%s: cannot write: %s", out, strerror(errno));
+        remove(tmp);
+        rc = KC_EIO;
+    }
+    config_destroy(&cfg);
+    free(sc);
+    return rc;
+}

@@ -82,6 +82,12 @@ int kc_scene_load(kc_scene *sc, const char *file, const char *const *sets, int n
  * default): for errors found after loading. Returns the line, 0 if none. */
 int kc_scene_key_line(const kc_scene *sc, const char *key, char *loc, size_t n);
 
+/* Write FILE with the overrides applied (validated as kc_scene_load does) to OUT, through
+ * OUT.tmp and a rename; libconfig drops the comments. KC_ESCENE, or KC_EIO when OUT cannot
+ * be written, with the message in err. */
+int kc_scene_write(const char *file, const char *const *sets, int n_sets, const char *out,
+                   char *err, size_t errlen);
+
 /* Schema documentation generated from the one table: plain text for --help, and the
  * Markdown table that README.md embeds. */
 void kc_schema_print_text(FILE *f);

@@ -146,6 +146,14 @@ int kc_sweep_run(const char *scene, const char *const *sets, int n_sets, const k
                  int n_grids, const char *engine, kc_sweep_row *rows, FILE *progress, char *err,
                  size_t n)
 {
+    return kc_sweep_run_part(scene, sets, n_sets, g, n_grids, engine, 0, 1, rows, progress, err,
+                             n);
+}
+
+int kc_sweep_run_part(const char *scene, const char *const *sets, int n_sets, const kc_grid *g,
+                      int n_grids, const char *engine, long first, long stride,
+                      kc_sweep_row *rows, FILE *progress, char *err, size_t n)
+{
     kc_scene *sc = malloc(sizeof *sc);
     if (!sc)
         return KC_ENOMEM;
@@ -153,11 +161,12 @@ int kc_sweep_run(const char *scene, const char *const *sets, int n_sets, const k
     free(sc);
     if (st)
         return st;
-    long np = kc_sweep_points(g, n_grids), done = 0;
+    long total = kc_sweep_points(g, n_grids), done = 0;
+    long np = first < total && stride >= 1 ? (total - first + stride - 1) / stride : 0;
     int parallel = strcmp(engine, "ode") != 0; /* ODE: one thread */
 #pragma omp parallel for schedule(dynamic, 4) if (parallel)
     for (long k = 0; k < np; k++) {
-        run_point(scene, sets, n_sets, g, n_grids, engine, k, &rows[k]);
+        run_point(scene, sets, n_sets, g, n_grids, engine, first + k * stride, &rows[k]);
         if (progress) {
 #pragma omp critical(kc_sweep_progress)
             {

@@ -4,7 +4,8 @@
  * (exactly as --set), then run (kc_run, which solves the paths, the cycle and the crawl) with
  * the chosen engine. A point that fails keeps its error text and the sweep goes on. Points are
  * independent and each is deterministic, so the rows do not depend on how many threads run
- * them (OpenMP, analytic engine only: ODE is initialised per process and not thread-safe).
+ * them (OpenMP, analytic engine only: ODE is initialised per process and not thread-safe) nor
+ * on how many MPI processes share them (sim/sweep_mpi.h).
  * Row order: the first grid varies slowest. Units as in the scene (mm, s, g, N). */
 #ifndef KC_SWEEP_H
 #define KC_SWEEP_H
@@ -48,6 +49,13 @@ int kc_grid_parse(const char *spec, kc_grid *g, char *err, size_t n);
 int kc_sweep_run(const char *scene, const char *const *sets, int n_sets, const kc_grid *g,
                  int n_grids, const char *engine, kc_sweep_row *rows, FILE *progress, char *err,
                  size_t n);
+
+/* The share first, first + stride, ... (< the number of points) of the sweep, into rows[0],
+ * rows[1], ... (one process of an MPI sweep: sim/sweep_mpi.h); progress counts the share.
+ * kc_sweep_run is kc_sweep_run_part(..., 0, 1, ...). Same returns as kc_sweep_run. */
+int kc_sweep_run_part(const char *scene, const char *const *sets, int n_sets, const kc_grid *g,
+                      int n_grids, const char *engine, long first, long stride,
+                      kc_sweep_row *rows, FILE *progress, char *err, size_t n);
 
 long kc_sweep_points(const kc_grid *g, int n_grids);
 double kc_grid_value(const kc_grid *g, int k);
