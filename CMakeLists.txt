@@ -13,6 +13,7 @@ pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
 pkg_check_modules(LIBCONFIG REQUIRED IMPORTED_TARGET libconfig)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot) # --plot (sim/plot.c; cairo driver at run time)
 find_package(OpenMP REQUIRED COMPONENTS C)
 find_package(MPI REQUIRED COMPONENTS C) # crawl sweep under mpirun (sim/sweep_mpi.c, crawl only)
 
@@ -21,7 +22,7 @@ set(KC_SAN_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omi
 option(KC_SANITIZE_TESTS "Also build and run every test under ASan+UBSan" ON)
 
 set(KC_MODEL_SOURCES model/status.c model/kresling.c model/chain.c model/cycle.c model/anchor.c model/gait.c)
-set(KC_SIM_SOURCES sim/scene.c sim/schema.c sim/report.c sim/world.c sim/drive.c sim/run.c sim/sweep.c sim/compare.c sim/fit.c)
+set(KC_SIM_SOURCES sim/scene.c sim/schema.c sim/report.c sim/world.c sim/drive.c sim/run.c sim/sweep.c sim/compare.c sim/fit.c sim/plot.c)
 
 # kc_add_libs(SUFFIX FLAGS...): the model and sim libraries, once per build flavour.
 function(kc_add_libs suffix)
@@ -33,7 +34,7 @@ function(kc_add_libs suffix)
   add_library(kc_sim${suffix} STATIC ${KC_SIM_SOURCES})
   target_compile_options(kc_sim${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
   target_link_libraries(kc_sim${suffix} PUBLIC kc_model${suffix} PkgConfig::LIBCONFIG
-                        PkgConfig::JANSSON PkgConfig::ODE OpenMP::OpenMP_C)
+                        PkgConfig::JANSSON PkgConfig::ODE PkgConfig::PLPLOT OpenMP::OpenMP_C)
 endfunction()
 
 kc_add_libs("")
@@ -48,7 +49,7 @@ if(KC_SANITIZE_TESTS)
   target_link_libraries(crawl_san PRIVATE kc_sim_san MPI::MPI_C)
 endif()
 
-foreach(b bench_path bench_run)
+foreach(b bench_path bench_run bench_sweep)
   add_executable(${b} tests/${b}.c)
   target_compile_options(${b} PRIVATE ${KC_WARNINGS})
   target_link_libraries(${b} PRIVATE kc_sim)

@@ -1098,15 +1098,12 @@ static double solve_target(trk *t, lt_ctx *x, double s0, double s_ev)
         if (!t->stop[i] && i != L)
             sum += 1.0 / seg_h(&c->seg[i], t->l[i]);
     double g = 1.0 + hL * sum, guess = s0 - f0 / g;
-    if (isfinite(guess) && f0 != 0.0)
-        for (double grow = 1.5; grow < 20.0; grow *= 3.0) {
-            double sb = s0 + grow * (guess - s0);
-            if ((sb - s0) * (s_ev - sb) <= 0.0)
-                break;
-            if ((lt_fn(sb, x) < 0.0) != (f0 < 0.0))
-                return lt_newton(t, x, s0, f0, sb, guess);
-        }
-    return root_bracketed(lt_fn, x, s0, s_ev);
+    if (f0 == 0.0)
+        return s0;
+    /* [s0, s_ev] brackets the target; Newton from the guess, bisection if it strays */
+    if (!(isfinite(guess) && (guess - s0) * (s_ev - guess) > 0.0))
+        guess = 0.5 * (s0 + s_ev);
+    return lt_newton(t, x, s0, f0, s_ev, guess);
 }
 
 /* The next event of the current configuration in direction d: the leader's interval end,
@@ -1462,4 +1459,10 @@ int kc_tracker_move(kc_tracker *t, double lt, kc_path *events)
 void kc_tracker_sample(const kc_tracker *t, kc_sample *s)
 {
     trk_sample(t, s);
+}
+
+double kc_tracker_lengths(const kc_tracker *t, double *l)
+{
+    memcpy(l, t->l, (size_t)t->c->n * sizeof *l);
+    return t->lt;
 }

@@ -102,6 +102,9 @@ int kc_tracker_start(kc_tracker *t, const kc_chain *c, int direction);
  * the way are recorded in events->jumps (events may be NULL); free it with kc_path_free. */
 int kc_tracker_move(kc_tracker *t, double lt, kc_path *events);
 void kc_tracker_sample(const kc_tracker *t, kc_sample *s);
+/* The lengths l[0..n) (mm) of the current state and its total length, without the checks
+ * and energies of kc_tracker_sample (the state was verified when its branch was entered). */
+double kc_tracker_lengths(const kc_tracker *t, double *l);
 
 /* Check a state: KKT conditions (force residual returned in *resid, N) and the
  * constrained Hessian (Cholesky); fills s->F, s->E, s->n_negative, s->stable. */

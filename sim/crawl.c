@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "model/cycle.h"
+#include "sim/plot.h"
 #include "sim/report.h"
 #include "sim/run.h"
 #include "sim/scene.h"
@@ -31,22 +32,26 @@ static void usage(FILE *f)
 {
     fputs("usage:\n"
           "  crawl path SCENE [--set KEY=VALUE]... [--json] [--csv FILE] [--landscape FILE]\n"
+          "             [--plot FILE.png|FILE.svg]\n"
           "      Equilibrium paths of the scene's segments in series: exact jump locations,\n"
           "      and for two segments the actuation cycle. Prints a summary, or one JSON\n"
           "      document with --json. --csv writes the sampled paths (or, with\n"
           "      analysis = \"segment\", the energy/force curves of each segment);\n"
-          "      --landscape writes E_t(l_t, l_I) for two segments.\n"
+          "      --landscape writes E_t(l_t, l_I) for two segments. --plot draws the\n"
+          "      landscape with both paths (paper fig. 3b) and the anchor radii (fig. 5c).\n"
           "  crawl run SCENE [--cycles N] [--set KEY=VALUE]... [--json] [--trace FILE]\n"
-          "            [--cycles-csv FILE]\n"
+          "            [--cycles-csv FILE] [--plot FILE.png|FILE.svg]\n"
           "      The robot crawling in the pipe for drive.cycles cycles: gait, speed and slip\n"
           "      per anchor, beside the scene's measured values. --trace writes every time\n"
           "      step, --cycles-csv one row per cycle. engine = \"ode\" (contacts and\n"
-          "      friction) or \"analytic\" (the ideal gait).\n"
+          "      friction) or \"analytic\" (the ideal gait). --plot draws head and tail\n"
+          "      against time with the phases shaded (fig. 6b).\n"
           "  crawl sweep SCENE --grid KEY=START:STOP:COUNT... [--set KEY=VALUE]...\n"
-          "              [--engine analytic|ode] [--csv FILE|-] [--json]\n"
+          "              [--engine analytic|ode] [--csv FILE|-] [--json] [--plot FILE]\n"
           "      The scene over the cartesian grid of the keys (first grid slowest): per\n"
           "      point the jumps, cycle class, stroke, cut-offs, ideal gait and (ode) gait and\n"
           "      slip; failed points keep their error. Parallel (OpenMP) with analytic.\n"
+          "      --plot (one or two grids) maps the gait over the keys (fig. 6d).\n"
           "  crawl compare SCENE --measured FILE.csv [--period S] [--set KEY=VALUE]... [--json]\n"
           "      A measured head position against time (CSV: t_s, head_mm[, tail_mm]) split\n"
           "      into cycles beside the simulation: gait, speed, cycle time, per-cycle gaits\n"
@@ -80,7 +85,7 @@ static void print_json(json_t *doc)
 /* Options of `path` and `run`; each command accepts the ones named in its `allowed`. */
 typedef struct {
     const char *cmd, *scene, *csv, *landscape, *trace, *cycles_csv, *cycles, *engine;
-    const char *measured, *period, *out;
+    const char *measured, *period, *out, *plot;
     const char *sets[256], *grids[KC_SWEEP_MAX_GRIDS], *frees[KC_FIT_MAX_FREE];
     int n_sets, n_grids, n_frees, json;
 } cmd_args;
@@ -131,6 +136,7 @@ static int parse_args(const char *cmd, const char *allowed, int argc, char **arg
                     : !strcmp(s, "--trace")      ? &a->trace
                     : !strcmp(s, "--cycles-csv") ? &a->cycles_csv
                     : !strcmp(s, "--cycles")     ? &a->cycles
+                    : !strcmp(s, "--plot")       ? &a->plot
                                                  : NULL;
         if (value) {
             *value = argv[++i];
@@ -152,7 +158,7 @@ static int parse_args(const char *cmd, const char *allowed, int argc, char **arg
 static int cmd_path(int argc, char **argv)
 {
     cmd_args a;
-    if (parse_args("path", "--json --set --csv --landscape", argc, argv, &a)) {
+    if (parse_args("path", "--json --set --csv --landscape --plot", argc, argv, &a)) {
         usage(stderr);
         return EXIT_USAGE;
     }
@@ -175,6 +181,14 @@ static int cmd_path(int argc, char **argv)
         fprintf(stderr, "crawl: --landscape needs analysis = \"path\" and exactly 2 segments\n");
         return EXIT_USAGE;
     }
+    if (a.plot && kc_plot_check(a.plot, err, sizeof err)) {
+        fprintf(stderr, "crawl: --plot %s\n", err);
+        return EXIT_USAGE;
+    }
+    if (a.plot && (!want_path || n != 2)) {
+        fprintf(stderr, "crawl: --plot needs analysis = \"path\" and exactly 2 segments\n");
+        return EXIT_USAGE;
+    }
     static kc_chain chain;
     kc_path paths[2];
     kc_cycle cycle;
@@ -182,8 +196,9 @@ static int cmd_path(int argc, char **argv)
     static kc_report r;
     r = (kc_report){&sc, seg, {NULL, NULL}, NULL, NULL, NULL, NULL, {0}};
     int st = KC_OK, rc = EXIT_OK;
-    /* the paths are sampled every path.step only for the CSV; otherwise event to event */
-    double step = a.csv ? sc.path_step : 0.0;
+    /* the paths are sampled every path.step only for the CSV and the plot; otherwise event
+     * to event */
+    double step = a.csv || a.plot ? sc.path_step : 0.0;
     if (want_path) {
         double t0 = kc_wall_time();
         st = kc_chain_init(&chain, seg, n);
@@ -197,8 +212,9 @@ static int cmd_path(int argc, char **argv)
                 st = kc_path_trace(&chain, KC_COMPRESS, &o, &paths[1]);
         }
         kc_stage_ran(&r.stages, "paths", kc_wall_time() - t0);
-        if (!a.csv)
-            kc_stage_skipped(&r.stages, "samples", "no --csv: paths traced event to event");
+        if (!a.csv && !a.plot)
+            kc_stage_skipped(&r.stages, "samples",
+                             "no --csv or --plot: paths traced event to event");
         r.path[0] = &paths[0];
         r.path[1] = &paths[1];
         if (st && r.cycle && cycle.cls == KC_CYCLE_DEGENERATE) {
@@ -252,6 +268,13 @@ static int cmd_path(int argc, char **argv)
         kc_stage_ran(&r.stages, "landscape", kc_wall_time() - t_out);
     else if (want_path && n == 2)
         kc_stage_skipped(&r.stages, "landscape", "no --landscape");
+    t_out = kc_wall_time();
+    if (!rc && a.plot && kc_plot_path(&r, &chain, a.plot, err, sizeof err)) {
+        fprintf(stderr, "crawl: %s\n", err);
+        rc = EXIT_SOLVER;
+    }
+    if (a.plot)
+        kc_stage_ran(&r.stages, "plot", kc_wall_time() - t_out);
     if (!rc) {
         if (a.json) {
             print_json(kc_report_json(&r));

@@ -191,11 +191,8 @@ static int compute(kc_drive *v, kc_frame *f, kc_drive_rec *rec)
             rec->fine_n = (int)fmax(KC_DRIVE_JUMP_STEPS, ceil(piece / d->dt_fine * (1.0 - 1e-9)));
         } else {
             v->tau += step;
-            kc_sample smp;
-            kc_tracker_sample(&v->tr, &smp);
             f->dt = step;
-            f->lt = smp.lt;
-            memcpy(f->l, smp.l, sizeof f->l);
+            f->lt = kc_tracker_lengths(&v->tr, f->l);
             rec->fine_n = (int)ceil(step / d->dt_fine * (1.0 - 1e-9));
         }
     }
@@ -280,10 +277,7 @@ int kc_drive_fine(kc_drive *v, int *n)
             if (!st && ev.n_jumps > 0)
                 st = KC_EINVARIANT; /* the coarse step found none before its end */
             kc_path_free(&ev);
-            kc_sample smp;
-            kc_tracker_sample(&tr, &smp);
-            f.lt = smp.lt;
-            memcpy(f.l, smp.l, sizeof f.l);
+            f.lt = kc_tracker_lengths(&tr, f.l);
             f.phase = end.phase;
             finish(v, &f);
         } else

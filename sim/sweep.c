@@ -55,7 +55,7 @@ int kc_grid_parse(const char *spec, kc_grid *g, char *err, size_t n)
     g->stop = v[1];
     g->count = (int)v[2];
     for (int k = 0; g->is_int && k < g->count; k++) {
-        double x = kc_grid_value(g, k);
+        double x = g->count == 1 ? g->start : g->start + (g->stop - g->start) * k / (g->count - 1);
         if (fabs(x - round(x)) > 1e-9 * fmax(1.0, fabs(x))) {
             snprintf(err, n, "--grid %s: %s is an integer key, but point %d is %.10g", spec,
                      g->key, k, x);

@@ -1,0 +1,1138 @@
+/* Plots with PLplot (see plot.h). One PLplot session per plot: plot_begin opens a temporary
+ * file beside the target and initialises the cairo device on it, plot_end closes the session,
+ * checks that the file is a complete PNG or SVG and renames it into place. */
+#define _POSIX_C_SOURCE 200809L
+#include "sim/plot.h"
+
+#include <errno.h>
+#include <math.h>
+#include <plplot.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "model/cycle.h"
+#include "model/status.h"
+#include "sim/schema.h"
+
+/* PLplot and its cairo driver load fontconfig and libltdl, which keep allocations until exit;
+ * the sanitizer build of the tests would report them as leaks of ours. */
+#if defined(__SANITIZE_ADDRESS__)
+const char *__lsan_default_suppressions(void);
+const char *__lsan_default_suppressions(void)
+{
+    return "leak:libfontconfig.so\nleak:libltdl.so\nleak:libpango\nleak:libcairo.so\n"
+           "leak:libplplot.so\n";
+}
+#endif
+
+/* ---------------------------------------------------------------- palette (cmap0) */
+
+enum {
+    C_BG, C_FG, C_BLUE, C_ORANGE, C_GREEN, C_RED, C_PURPLE, C_GREY, C_LIGHT, C_CYAN,
+    C_LIGHTBLUE, C_PH1, C_PH2, C_PH3, C_PH4, C_WHITE, C_DARK, C_MASK, C_FAIL, C_YELLOW, C_NCOL
+};
+static const PLINT pal_r[C_NCOL] = {255, 0,   31,  255, 44,  214, 148, 127, 215, 23,
+                                    158, 199, 253, 189, 218, 255, 70,  232, 120, 255};
+static const PLINT pal_g[C_NCOL] = {255, 0,   119, 127, 160, 39,  103, 127, 215, 190,
+                                    202, 233, 208, 215, 195, 255, 70,  232, 120, 230};
+static const PLINT pal_b[C_NCOL] = {255, 0,   180, 14,  44,  40,  189, 127, 215, 207,
+                                    225, 192, 162, 238, 232, 255, 70,  232, 120, 60};
+
+/* cmap1: a dark-to-light sequential map (dark = low values, as in the paper's figure 3b). */
+static void cmap1_sequential(void)
+{
+    static const PLFLT pos[] = {0.0, 0.25, 0.5, 0.75, 1.0};
+    static const PLFLT r[] = {0.05, 0.23, 0.13, 0.48, 0.99};
+    static const PLFLT g[] = {0.03, 0.17, 0.57, 0.82, 0.91};
+    static const PLFLT b[] = {0.25, 0.53, 0.55, 0.30, 0.15};
+    plscmap1n(256);
+    plscmap1l(1, 5, pos, r, g, b, NULL);
+}
+
+/* ---------------------------------------------------------------- session */
+
+static struct {
+    char tmp[1100];
+    const char *file;
+    int png, active, aborted;
+    char why[256];
+} S;
+
+/* plexit (a fatal PLplot error) exits the process after this: remove the temporary file. */
+static int on_plexit(PLCHAR_VECTOR msg)
+{
+    if (S.active)
+        remove(S.tmp);
+    S.active = 0;
+    fprintf(stderr, "crawl: %s: PLplot failed: %s\n", S.file ? S.file : "plot", msg);
+    return 1; /* exit status 1: an output failed */
+}
+
+static void on_plabort(PLCHAR_VECTOR msg)
+{
+    if (!S.aborted)
+        snprintf(S.why, sizeof S.why, "%s", msg);
+    S.aborted = 1;
+}
+
+static const char *plot_device(const char *file, int *png)
+{
+    const char *dot = strrchr(file, '.'), *slash = strrchr(file, '/');
+    if (!dot || (slash && dot < slash))
+        return NULL;
+    if (!strcasecmp(dot, ".png")) {
+        *png = 1;
+        return "pngcairo";
+    }
+    if (!strcasecmp(dot, ".svg")) {
+        *png = 0;
+        return "svgcairo";
+    }
+    return NULL;
+}
+
+int kc_plot_check(const char *file, char *err, size_t n)
+{
+    int png;
+    if (plot_device(file, &png))
+        return KC_OK;
+    snprintf(err, n, "%s: unknown plot format (allowed extensions: %s)", file, KC_PLOT_ALLOWED);
+    return KC_EDOM;
+}
+
+static int device_available(const char *dev)
+{
+    enum { MAXDEV = 128 };
+    const char *menu[MAXDEV], *name[MAXDEV], **pm = menu, **pn = name;
+    int nd = MAXDEV;
+    plgDevs(&pm, &pn, &nd);
+    for (int k = 0; k < nd; k++)
+        if (name[k] && !strcmp(name[k], dev))
+            return 1;
+    return 0;
+}
+
+/* Open a width x height (pixels for PNG, points for SVG) page on a temporary file. */
+static int plot_begin(const char *file, int width, int height, char *err, size_t n)
+{
+    const char *dev = plot_device(file, &S.png);
+    if (!dev)
+        return kc_plot_check(file, err, n);
+    if (!device_available(dev)) {
+        snprintf(err, n, "%s: the PLplot device %s is not installed (Debian package "
+                         "plplot-driver-cairo)", file, dev);
+        return KC_EIO;
+    }
+    kc_out o;
+    if (kc_out_open(&o, file, err, n))
+        return KC_EIO;
+    fclose(o.f); /* PLplot opens the file by name */
+    snprintf(S.tmp, sizeof S.tmp, "%s", o.tmp);
+    S.file = file;
+    S.active = 1;
+    S.aborted = 0;
+    S.why[0] = '\0';
+    plsexit(on_plexit);
+    plsabort(on_plabort);
+    plsdev(dev);
+    plsfnam(S.tmp);
+    plspage(0.0, 0.0, width, height, 0, 0);
+    plscmap0(pal_r, pal_g, pal_b, C_NCOL);
+    plinit();
+    pladv(0);
+    plschr(0.0, 1.0);
+    plwidth(1.0);
+    return KC_OK;
+}
+
+/* 1 when the file at path is a complete PNG (signature, IEND chunk last) or SVG. */
+static int file_complete(const char *path, int png)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return 0;
+    unsigned char head[8], tail[64];
+    size_t nh = fread(head, 1, sizeof head, f), nt = 0;
+    if (fseek(f, -(long)sizeof tail, SEEK_END) == 0)
+        nt = fread(tail, 1, sizeof tail, f);
+    fclose(f);
+    if (png)
+        return nh == 8 && !memcmp(head, "\x89PNG\r\n\x1a\n", 8) && nt == sizeof tail &&
+               !memcmp(tail + sizeof tail - 8, "IEND", 4);
+    if (nh < 5 || memcmp(head, "<?xml", 5))
+        return 0;
+    for (size_t k = 0; k + 6 <= nt; k++)
+        if (!memcmp(tail + k, "</svg>", 6))
+            return 1;
+    return 0;
+}
+
+static int plot_end(char *err, size_t n)
+{
+    plend();
+    plsexit(NULL);
+    plsabort(NULL);
+    S.active = 0;
+    int st = KC_OK;
+    if (S.aborted) {
+        snprintf(err, n, "%s: PLplot failed: %s", S.file, S.why);
+        st = KC_EIO;
+    } else if (!file_complete(S.tmp, S.png)) {
+        snprintf(err, n, "%s: write failed: the %s file is incomplete", S.file,
+                 S.png ? "PNG" : "SVG");
+        st = KC_EIO;
+    } else if (rename(S.tmp, S.file) != 0) {
+        snprintf(err, n, "%s: cannot rename into place: %s", S.file, strerror(errno));
+        st = KC_EIO;
+    }
+    if (st)
+        remove(S.tmp);
+    return st;
+}
+
+/* ---------------------------------------------------------------- drawing helpers */
+
+/* Text for PLplot: '#' starts an escape sequence, so a literal one is doubled. */
+static void escape(char *out, size_t n, const char *in)
+{
+    size_t k = 0;
+    for (; *in && k + 2 < n; in++) {
+        if (*in == '#')
+            out[k++] = '#';
+        out[k++] = *in;
+    }
+    out[k] = '\0';
+}
+
+/* The polyline through the finite points, broken where a point is not finite. */
+static void line_gaps(int n, const double *x, const double *y)
+{
+    int k = 0;
+    while (k < n) {
+        while (k < n && !(isfinite(x[k]) && isfinite(y[k])))
+            k++;
+        int s = k;
+        while (k < n && isfinite(x[k]) && isfinite(y[k]))
+            k++;
+        if (k - s >= 2)
+            plline(k - s, x + s, y + s);
+        else if (k - s == 1)
+            plpoin(1, x + s, y + s, 1);
+    }
+}
+
+static void box_fill(double x0, double x1, double y0, double y1)
+{
+    PLFLT x[4] = {x0, x1, x1, x0}, y[4] = {y0, y0, y1, y1};
+    plfill(4, x, y);
+}
+
+/* Data range with a margin; a degenerate range is widened. */
+static void pad_range(double *lo, double *hi, double frac)
+{
+    if (!(isfinite(*lo) && isfinite(*hi)) || *lo > *hi) {
+        *lo = 0.0;
+        *hi = 1.0;
+    }
+    double d = *hi - *lo;
+    if (d <= 1e-12 * fmax(1.0, fabs(*hi)))
+        d = fmax(1.0, fabs(*hi)) * 0.1;
+    *lo -= frac * d;
+    *hi += frac * d;
+}
+
+static void axes(const char *xlabel, const char *ylabel, const char *title)
+{
+    plcol0(C_FG);
+    plwidth(1.0);
+    pllsty(1);
+    plbox("bcnst", 0.0, 0, "bcnstv", 0.0, 0);
+    plmtex("b", 3.0, 0.5, 0.5, xlabel);
+    plmtex("l", 4.2, 0.5, 0.5, ylabel);
+    if (title)
+        plmtex("t", 1.2, 0.5, 0.5, title);
+}
+
+/* One line of text at the top of the page. */
+static void page_title(const char *text)
+{
+    plvpor(0.0, 1.0, 0.0, 1.0);
+    plwind(0.0, 1.0, 0.0, 1.0);
+    plcol0(C_FG);
+    plschr(0.0, 1.1);
+    plptex(0.5, 0.965, 1.0, 0.0, 0.5, text);
+    plschr(0.0, 1.0);
+}
+
+/* Polygon of the rectangle [x0,x1]x[y0,y1] where a x + b y + c > 0 (Sutherland-Hodgman on one
+ * half-plane); returns the vertex count (at most 5). */
+static int clip_halfplane(double x0, double x1, double y0, double y1, double a, double b,
+                          double c, PLFLT *px, PLFLT *py)
+{
+    double rx[4] = {x0, x1, x1, x0}, ry[4] = {y0, y0, y1, y1};
+    int m = 0;
+    for (int k = 0; k < 4; k++) {
+        int j = (k + 1) % 4;
+        double fk = a * rx[k] + b * ry[k] + c, fj = a * rx[j] + b * ry[j] + c;
+        if (fk > 0) {
+            px[m] = rx[k];
+            py[m++] = ry[k];
+        }
+        if ((fk > 0) != (fj > 0)) {
+            double t = fk / (fk - fj);
+            px[m] = rx[k] + t * (rx[j] - rx[k]);
+            py[m++] = ry[k] + t * (ry[j] - ry[k]);
+        }
+    }
+    return m;
+}
+
+typedef struct {
+    int n;
+    PLINT opt[12], text_col[12], box_col[12], box_pat[12], line_col[12], line_sty[12];
+    PLFLT box_scale[12], box_lw[12], line_w[12], sym_scale[12];
+    PLINT sym_col[12], sym_num[12];
+    const char *text[12], *sym[12];
+} legend;
+
+static void legend_add(legend *L, PLINT opt, const char *text, PLINT col, PLINT style, PLFLT width,
+                       PLINT pattern, const char *symbol)
+{
+    if (L->n == 12)
+        return;
+    int k = L->n++;
+    L->opt[k] = opt;
+    L->text[k] = text;
+    L->text_col[k] = C_FG;
+    L->box_col[k] = col;
+    L->box_pat[k] = pattern;
+    L->box_scale[k] = 0.8;
+    L->box_lw[k] = 1.0;
+    L->line_col[k] = col;
+    L->line_sty[k] = style;
+    L->line_w[k] = width;
+    L->sym_col[k] = col;
+    L->sym_scale[k] = 1.0;
+    L->sym_num[k] = 1;
+    L->sym[k] = symbol ? symbol : "";
+}
+
+static void legend_draw(const legend *L, PLINT position, double x, double y, double text_scale)
+{
+    PLFLT w, h;
+    pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, position, x, y, 0.06,
+             C_BG, C_FG, 1, 0, 0, L->n, L->opt, 1.0, text_scale, 2.0, 0.0, L->text_col,
+             L->text, L->box_col, L->box_pat, L->box_scale, L->box_lw, L->line_col, L->line_sty,
+             L->line_w, L->sym_col, L->sym_scale, L->sym_num, L->sym);
+}
+
+/* ---------------------------------------------------------------- crawl path (3b, 5c) */
+
+static double **grid_alloc(int nx, int ny)
+{
+    double **a = malloc((size_t)nx * sizeof *a);
+    double *d = malloc((size_t)nx * (size_t)ny * sizeof *d);
+    if (!a || !d) {
+        free(a);
+        free(d);
+        return NULL;
+    }
+    for (int i = 0; i < nx; i++)
+        a[i] = d + (size_t)i * (size_t)ny;
+    return a;
+}
+
+static void grid_free(double **a)
+{
+    if (a)
+        free(a[0]);
+    free(a);
+}
+
+/* One path over the landscape (l_I against l_t) or its anchor radii (R_a of segment seg
+ * against l_t, seg >= 0): solid branches, dashed jumps. */
+static void draw_path(const kc_report *r, const kc_path *p, int I, int seg, PLINT col, PLINT style,
+                      PLFLT width)
+{
+    int ns = p->n_samples;
+    double *x = malloc((size_t)(ns + 1) * sizeof *x), *y = malloc((size_t)(ns + 1) * sizeof *y);
+    if (!x || !y) {
+        free(x);
+        free(y);
+        return;
+    }
+    for (int k = 0; k < ns; k++) {
+        const kc_sample *s = &p->samples[k];
+        x[k] = s->lt;
+        y[k] = seg < 0 ? s->l[I] : kc_anchor_radius(&r->seg[seg], &r->anc[seg], s->l[seg]);
+    }
+    plcol0(col);
+    int s0 = 0;
+    for (int k = 0; k < ns; k++) {
+        int end = k == ns - 1 || (p->samples[k].jump_start && p->samples[k + 1].lt == x[k]);
+        if (!end)
+            continue;
+        plwidth(width);
+        pllsty(style);
+        if (k > s0)
+            plline(k - s0 + 1, x + s0, y + s0);
+        if (k < ns - 1) { /* the jump: same l_t, dashed */
+            pllsty(2);
+            plwidth(width * 0.7);
+            pljoin(x[k], y[k], x[k + 1], y[k + 1]);
+        }
+        s0 = k + 1;
+    }
+    pllsty(1);
+    plwidth(1.0);
+    free(x);
+    free(y);
+}
+
+static void landscape_panel(const kc_report *r, const kc_landscape *g, double **v, double vmin,
+                            double vmax, double vp[4])
+{
+    const kc_segment *sII = &g->c->seg[g->II];
+    int I = g->I;
+    plvpor(vp[0], vp[1], vp[2], vp[3]);
+    plwind(g->lt0, g->lt1, g->l0, g->l1);
+    enum { NS = 24 };
+    PLFLT clev[NS + 1];
+    for (int k = 0; k <= NS; k++)
+        clev[k] = vmin + (vmax - vmin) * k / NS;
+    cmap1_sequential();
+    plshades((PLFLT_MATRIX)v, g->n_lt, g->n_l, NULL, g->lt0, g->lt1, g->l0, g->l1, clev, NS + 1,
+             0.0, 0, 0.0, plfill, 1, NULL, NULL);
+    /* contour lines every 2 shades */
+    PLcGrid cg;
+    PLFLT *xg = malloc((size_t)g->n_lt * sizeof *xg), *yg = malloc((size_t)g->n_l * sizeof *yg);
+    if (xg && yg) {
+        for (int a = 0; a < g->n_lt; a++)
+            xg[a] = g->lt0 + (g->lt1 - g->lt0) * a / (g->n_lt - 1);
+        for (int b = 0; b < g->n_l; b++)
+            yg[b] = g->l0 + (g->l1 - g->l0) * b / (g->n_l - 1);
+        cg.xg = xg;
+        cg.yg = yg;
+        cg.zg = NULL;
+        cg.nx = g->n_lt;
+        cg.ny = g->n_l;
+        PLFLT cl[NS / 2];
+        for (int k = 0; k < NS / 2; k++)
+            cl[k] = clev[2 * k + 1];
+        plcol0(C_DARK);
+        plwidth(0.5);
+        plcont((PLFLT_MATRIX)v, g->n_lt, g->n_l, 1, g->n_lt, 1, g->n_l, cl, NS / 2, pltr1, &cg);
+    }
+    free(xg);
+    free(yg);
+    /* mask where segment II would lie beyond its stops: l_I > l_t - lo_II, l_I < l_t - hi_II */
+    PLFLT px[6], py[6];
+    plcol0(C_MASK);
+    int m = clip_halfplane(g->lt0, g->lt1, g->l0, g->l1, -1.0, 1.0, sII->lo, px, py);
+    if (m >= 3)
+        plfill(m, px, py);
+    m = clip_halfplane(g->lt0, g->lt1, g->l0, g->l1, 1.0, -1.0, -sII->hi, px, py);
+    if (m >= 3)
+        plfill(m, px, py);
+    plcol0(C_GREY);
+    plwidth(1.0);
+    pljoin(g->lt0, g->lt0 - sII->lo, g->lt1, g->lt1 - sII->lo);
+    pljoin(g->lt0, g->lt0 - sII->hi, g->lt1, g->lt1 - sII->hi);
+    /* paths, jumps, points */
+    draw_path(r, r->path[1], I, -1, C_CYAN, 1, 2.5);
+    draw_path(r, r->path[0], I, -1, C_ORANGE, 1, 2.5);
+    const kc_cycle *cy = r->cycle;
+    double dx = (g->lt1 - g->lt0) * 0.012, dy = (g->l1 - g->l0) * 0.02;
+    for (int k = 0; k < KC_N_POINTS; k++) {
+        const kc_cycle_point *p = &cy->pt[k];
+        if (!p->present)
+            continue;
+        PLFLT x = p->lt, y = p->l[I];
+        plcol0(C_WHITE);
+        plssym(0.0, 1.3);
+        plpoin(1, &x, &y, 17); /* filled circle */
+        plcol0(C_FG);
+        plssym(0.0, 0.8);
+        plpoin(1, &x, &y, 17);
+        plssym(0.0, 1.0);
+        /* labels beside the point, inside the window */
+        double lx = x - dx, ly = y + dy, just = 1.0;
+        if (lx - dx * 2 < g->lt0) {
+            lx = x + dx;
+            just = 0.0;
+        }
+        if (ly + dy * 1.5 > g->l1)
+            ly = y - 2.2 * dy;
+        if (ly - dy < g->l0)
+            ly = y + dy;
+        plcol0(C_WHITE);
+        plschr(0.0, 1.15);
+        plptex(lx, ly, 1.0, 0.0, just, kc_point_names[k]);
+        plschr(0.0, 1.0);
+    }
+    axes("total length l#dt#u (mm)", "length of segment I, l#dI#u (mm)",
+         "energy landscape E#dt#u(l#dt#u, l#dI#u) and equilibrium paths (fig. 3b)");
+    /* the masked region's meaning */
+    plcol0(C_DARK);
+    plschr(0.0, 0.8);
+    double tx = g->lt0 + 0.05 * (g->lt1 - g->lt0), ty = tx - sII->lo + 0.22 * (g->l1 - g->l0);
+    if (ty < g->l1)
+        plptex(tx, ty, 1.0, 1.0, 0.0, "infeasible: segment II beyond its stops");
+    plschr(0.0, 1.0);
+    legend L = {0};
+    legend_add(&L, PL_LEGEND_LINE, "stretch path", C_ORANGE, 1, 2.5, 0, NULL);
+    legend_add(&L, PL_LEGEND_LINE, "compress path", C_CYAN, 1, 2.5, 0, NULL);
+    legend_add(&L, PL_LEGEND_LINE, "jump (dashed)", C_GREY, 2, 1.5, 0, NULL);
+    legend_add(&L, PL_LEGEND_SYMBOL, "cycle points a..g", C_FG, 1, 1.0, 0, "#(0850)");
+    legend_draw(&L, PL_POSITION_TOP | PL_POSITION_LEFT | PL_POSITION_INSIDE | PL_POSITION_VIEWPORT,
+                0.02, 0.02, 0.8);
+    /* colour bar: log10 of the energy */
+    PLINT nval = NS + 1, lab_opt = PL_COLORBAR_LABEL_RIGHT;
+    const char *labels[] = {"E#dt#u (N mm)"}, *axis_opts[] = {"bcvtml"};
+    PLFLT ticks = 1.0, cw, ch;
+    PLINT sub_ticks = 0;
+    const PLFLT *vals[] = {clev};
+    plcol0(C_FG);
+    plschr(0.0, 0.85);
+    plcolorbar(&cw, &ch, PL_COLORBAR_SHADE | PL_COLORBAR_LABEL_RIGHT,
+               PL_POSITION_RIGHT | PL_POSITION_OUTSIDE | PL_POSITION_VIEWPORT, 0.015, 0.0, 0.025,
+               1.0, C_BG, C_FG, 1, 0.0, 0.0, 0, 0.0, 1, &lab_opt, labels, 1, axis_opts, &ticks,
+               &sub_ticks, &nval, (PLFLT_MATRIX)vals);
+    plschr(0.0, 1.0);
+}
+
+static void anchor_panel(const kc_report *r, double vp[4])
+{
+    const kc_cycle *cy = r->cycle;
+    int segs[2] = {cy->seg_I, cy->seg_II};
+    double lo = INFINITY, hi = -INFINITY;
+    for (int d = 0; d < 2; d++)
+        for (int j = 0; j < 2; j++) {
+            int i = segs[j];
+            if (r->anc[i].count <= 0)
+                continue;
+            const kc_path *p = r->path[d];
+            for (int k = 0; k < p->n_samples; k++) {
+                double ra = kc_anchor_radius(&r->seg[i], &r->anc[i], p->samples[k].l[i]);
+                if (isfinite(ra)) {
+                    lo = fmin(lo, ra);
+                    hi = fmax(hi, ra);
+                }
+            }
+        }
+    double rp = r->scene->pipe_radius;
+    if (isfinite(rp)) {
+        lo = fmin(lo, rp);
+        hi = fmax(hi, rp);
+    }
+    pad_range(&lo, &hi, 0.05);
+    const kc_path *p0 = r->path[0];
+    double x0 = p0->lt_start, x1 = p0->lt_end;
+    if (x0 > x1) {
+        double t = x0;
+        x0 = x1;
+        x1 = t;
+    }
+    plvpor(vp[0], vp[1], vp[2], vp[3]);
+    plwind(x0, x1, lo, hi);
+    if (isfinite(rp)) {
+        plcol0(C_PH1);
+        box_fill(x0, x1, rp, hi);
+        plcol0(C_FG);
+        plwidth(2.0);
+        pljoin(x0, rp, x1, rp);
+        plwidth(1.0);
+        char t[96];
+        snprintf(t, sizeof t, "pipe radius R#dp#u = %.4g mm", rp);
+        plschr(0.0, 0.85);
+        plptex(x1 - 0.02 * (x1 - x0), rp + 0.015 * (hi - lo), 1.0, 0.0, 1.0, t);
+        plcol0(C_GREEN);
+        plptex(x1 - 0.02 * (x1 - x0), hi - 0.05 * (hi - lo), 1.0, 0.0, 1.0,
+               "R#da#u > R#dp#u: the foam grips the wall");
+        plschr(0.0, 1.0);
+    }
+    static const char *names[2][2] = {
+        {"segment I anchors, stretch", "segment I anchors, compress"},
+        {"segment II anchors, stretch", "segment II anchors, compress"}};
+    legend L = {0};
+    for (int j = 0; j < 2; j++) {
+        int i = segs[j];
+        if (r->anc[i].count <= 0)
+            continue;
+        PLINT col = j == 0 ? C_BLUE : C_RED;
+        draw_path(r, r->path[0], cy->seg_I, i, col, 1, 2.2);
+        draw_path(r, r->path[1], cy->seg_I, i, col, 3, 2.2);
+        legend_add(&L, PL_LEGEND_LINE, names[j][0], col, 1, 2.2, 0, NULL);
+        legend_add(&L, PL_LEGEND_LINE, names[j][1], col, 3, 2.2, 0, NULL);
+    }
+    legend_add(&L, PL_LEGEND_LINE, "jump", C_GREY, 2, 1.5, 0, NULL);
+    axes("total length l#dt#u (mm)", "anchor radius R#da#u (mm)",
+         "anchor radius along the paths (fig. 5c)");
+    legend_draw(&L, PL_POSITION_BOTTOM | PL_POSITION_LEFT | PL_POSITION_INSIDE |
+                        PL_POSITION_VIEWPORT,
+                0.02, 0.02, 0.8);
+}
+
+int kc_plot_path(const kc_report *r, const kc_chain *c, const char *file, char *err, size_t n)
+{
+    if (kc_plot_check(file, err, n))
+        return KC_EDOM;
+    kc_landscape g;
+    if (!r->path[0] || !r->path[1] || kc_landscape_init(&g, r, c, err, n)) {
+        snprintf(err, n, "%s: the path plot needs analysis = \"path\" and exactly 2 segments",
+                 file);
+        return KC_EDOM;
+    }
+    double **v = grid_alloc(g.n_lt, g.n_l);
+    if (!v) {
+        snprintf(err, n, "%s: out of memory for the landscape", file);
+        return KC_EIO;
+    }
+    /* log10 of the energy, floored at 1 % of the smaller barrier (both minima have E = 0) */
+    double floor_E = INFINITY, vmax = -INFINITY;
+    for (int i = 0; i < 2; i++) {
+        double b = c->seg[i].p.K * c->seg[i].barrier;
+        if (isfinite(b) && b > 0)
+            floor_E = fmin(floor_E, 0.01 * b);
+    }
+    int any = 0;
+    for (int a = 0; a < g.n_lt; a++)
+        for (int b = 0; b < g.n_l; b++) {
+            double lt, l[2], E;
+            v[a][b] = NAN;
+            if (kc_landscape_point(&g, a, b, &lt, l, &E) && isfinite(E)) {
+                v[a][b] = E;
+                vmax = fmax(vmax, E);
+                any = 1;
+            }
+        }
+    if (!any) {
+        grid_free(v);
+        snprintf(err, n, "%s: the landscape has no feasible point", file);
+        return KC_EDOM;
+    }
+    if (!isfinite(floor_E))
+        floor_E = fmax(vmax * 1e-6, 1e-300);
+    double vmin = log10(floor_E);
+    vmax = log10(fmax(vmax, floor_E * 10));
+    /* infeasible cells take the value of the nearest feasible cell of their column (of the
+     * nearest column with one), so the shading and contours run smoothly into the mask */
+    int last = -1;
+    for (int a = 0; a < g.n_lt; a++) {
+        int b0 = -1, b1 = -1;
+        for (int b = 0; b < g.n_l; b++)
+            if (!isnan(v[a][b])) {
+                v[a][b] = log10(fmax(v[a][b], floor_E));
+                b1 = b;
+                if (b0 < 0)
+                    b0 = b;
+            }
+        if (b0 < 0)
+            continue;
+        for (int b = 0; b < b0; b++)
+            v[a][b] = v[a][b0];
+        for (int b = b1 + 1; b < g.n_l; b++)
+            v[a][b] = v[a][b1];
+        for (int a2 = last + 1; a2 < a; a2++) /* earlier columns without a feasible cell */
+            memcpy(v[a2], v[a], (size_t)g.n_l * sizeof **v);
+        last = a;
+    }
+    for (int a2 = last + 1; a2 < g.n_lt; a2++)
+        memcpy(v[a2], v[last], (size_t)g.n_l * sizeof **v);
+
+    int anchors = 0;
+    for (int i = 0; r->anc && i < 2; i++)
+        anchors |= r->anc[i].count > 0;
+    int st = plot_begin(file, anchors ? 1600 : 900, 680, err, n);
+    if (st) {
+        grid_free(v);
+        return st;
+    }
+    char esc[600], title[700];
+    escape(esc, sizeof esc, r->scene->file);
+    snprintf(title, sizeof title, "crawl path: %s", esc);
+    page_title(title);
+    double vp1[4] = {0.065, anchors ? 0.44 : 0.80, 0.11, 0.87};
+    landscape_panel(r, &g, v, vmin, vmax, vp1);
+    if (anchors) {
+        double vp2[4] = {0.585, 0.975, 0.11, 0.87};
+        anchor_panel(r, vp2);
+    }
+    grid_free(v);
+    return plot_end(err, n);
+}
+
+/* ---------------------------------------------------------------- crawl run (6b) */
+
+typedef struct {
+    double *t, *tail, *head;
+    int *phase;
+    long n, cap;
+} trace_rows;
+
+static void trace_free(trace_rows *d)
+{
+    free(d->t);
+    free(d->tail);
+    free(d->head);
+    free(d->phase);
+}
+
+static int trace_push(trace_rows *d, double t, double tail, double head, int phase)
+{
+    if (d->n == d->cap) {
+        long cap = d->cap ? 2 * d->cap : 4096;
+        double *a = realloc(d->t, (size_t)cap * sizeof *a);
+        if (a)
+            d->t = a;
+        double *b = realloc(d->tail, (size_t)cap * sizeof *b);
+        if (b)
+            d->tail = b;
+        double *c = realloc(d->head, (size_t)cap * sizeof *c);
+        if (c)
+            d->head = c;
+        int *p = realloc(d->phase, (size_t)cap * sizeof *p);
+        if (p)
+            d->phase = p;
+        if (!a || !b || !c || !p)
+            return -1;
+        d->cap = cap;
+    }
+    d->t[d->n] = t;
+    d->tail[d->n] = tail;
+    d->head[d->n] = head;
+    d->phase[d->n] = phase;
+    d->n++;
+    return 0;
+}
+
+/* Read t_s, phase, tail_mm, head_mm (found by name in the header) of every trace row. */
+static int trace_read(FILE *f, trace_rows *d, char *err, size_t n)
+{
+    char *line = NULL;
+    size_t cap = 0;
+    int col[4] = {-1, -1, -1, -1}, st = KC_OK;
+    static const char *const want[4] = {"t_s", "phase", "tail_mm", "head_mm"};
+    rewind(f);
+    if (getline(&line, &cap, f) < 0) {
+        snprintf(err, n, "the trace is empty");
+        free(line);
+        return KC_EDOM;
+    }
+    line[strcspn(line, "\r\n")] = '\0';
+    int k = 0;
+    for (char *s = line, *e; s; s = e ? e + 1 : NULL, k++) {
+        e = strchr(s, ',');
+        if (e)
+            *e = '\0';
+        for (int j = 0; j < 4; j++)
+            if (!strcmp(s, want[j]))
+                col[j] = k;
+    }
+    for (int j = 0; j < 4; j++)
+        if (col[j] < 0) {
+            snprintf(err, n, "the trace has no %s column", want[j]);
+            free(line);
+            return KC_EDOM;
+        }
+    long row = 1;
+    while (!st && getline(&line, &cap, f) >= 0) {
+        row++;
+        double val[4] = {NAN, NAN, NAN, NAN};
+        int phase = -1;
+        k = 0;
+        for (char *s = line, *e; s; s = e ? e + 1 : NULL, k++) {
+            e = strchr(s, ',');
+            if (e)
+                *e = '\0';
+            s[strcspn(s, "\r\n")] = '\0';
+            for (int j = 0; j < 4; j++)
+                if (k == col[j]) {
+                    if (j == 1)
+                        phase = !strcmp(s, "I")     ? 0
+                                : !strcmp(s, "II")  ? 1
+                                : !strcmp(s, "III") ? 2
+                                : !strcmp(s, "IV")  ? 3
+                                                    : -1;
+                    else
+                        val[j] = strtod(s, NULL);
+                }
+        }
+        if (phase < 0 || !isfinite(val[0])) {
+            snprintf(err, n, "trace row %ld: no time or phase", row);
+            st = KC_EDOM;
+        } else if (trace_push(d, val[0], val[2], val[3], phase)) {
+            snprintf(err, n, "out of memory reading the trace");
+            st = KC_EIO;
+        }
+    }
+    free(line);
+    if (!st && d->n == 0) {
+        snprintf(err, n, "the trace has no rows");
+        st = KC_EDOM;
+    }
+    return st;
+}
+
+int kc_plot_run(const kc_scene *sc, const kc_run_result *r, FILE *trace, const char *file,
+                char *err, size_t n)
+{
+    if (kc_plot_check(file, err, n))
+        return KC_EDOM;
+    trace_rows d = {0};
+    char why[256];
+    int st = trace_read(trace, &d, why, sizeof why);
+    if (st) {
+        snprintf(err, n, "%s: %s", file, why);
+        trace_free(&d);
+        return st;
+    }
+    double t0 = d.t[0], t1 = d.t[d.n - 1], lo = INFINITY, hi = -INFINITY;
+    for (long k = 0; k < d.n; k++) {
+        if (isfinite(d.tail[k]))
+            lo = fmin(lo, d.tail[k]), hi = fmax(hi, d.tail[k]);
+        if (isfinite(d.head[k]))
+            lo = fmin(lo, d.head[k]), hi = fmax(hi, d.head[k]);
+    }
+    pad_range(&lo, &hi, 0.04);
+    if (t1 <= t0)
+        t1 = t0 + 1.0;
+    if ((st = plot_begin(file, 1500, 680, err, n))) {
+        trace_free(&d);
+        return st;
+    }
+    char esc[600], title[800];
+    escape(esc, sizeof esc, sc->file);
+    snprintf(title, sizeof title, "crawl run: %s, engine %s, %d cycle%s, gait %.4g mm per cycle",
+             esc, r->ode ? "ode" : "analytic", r->n_cycles, r->n_cycles == 1 ? "" : "s",
+             r->gait_mean);
+    page_title(title);
+    double vx0 = 0.07, vx1 = 0.80;
+    plvpor(vx0, vx1, 0.12, 0.88);
+    plwind(t0, t1, lo, hi);
+    /* phases: a band from a row's time to the next phase change; the snaps (phases II, IV)
+     * are drawn at least 2 pixels wide */
+    static const PLINT ph_col[4] = {C_PH1, C_PH2, C_PH3, C_PH4};
+    double minw = 2.0 * (t1 - t0) / ((vx1 - vx0) * 1500.0);
+    long s = 0;
+    for (long k = 1; k <= d.n; k++) {
+        if (k < d.n && d.phase[k] == d.phase[s])
+            continue;
+        /* row k is the state at the end of the step (t[k-1], t[k]] of its phase */
+        double a = s > 0 ? d.t[s - 1] : t0, b = d.t[k - 1];
+        if (b - a < minw) {
+            double m = 0.5 * (a + b);
+            a = m - 0.5 * minw;
+            b = m + 0.5 * minw;
+        }
+        plcol0(ph_col[d.phase[s]]);
+        box_fill(fmax(a, t0), fmin(b, t1), lo, hi);
+        s = k;
+    }
+    /* positions (at most about 20000 points per line) */
+    long stride = d.n / 20000 + 1, m = 0;
+    for (long k = 0; k < d.n; k += stride, m++) {
+        d.t[m] = d.t[k];
+        d.tail[m] = d.tail[k];
+        d.head[m] = d.head[k];
+    }
+    if (stride > 1 && m > 0 && d.t[m - 1] != t1) { /* keep the last row */
+        d.t[m] = t1;
+        d.tail[m] = d.tail[d.n - 1];
+        d.head[m] = d.head[d.n - 1];
+        m++;
+    }
+    plwidth(2.0);
+    plcol0(C_BLUE);
+    line_gaps((int)m, d.t, d.head);
+    plcol0(C_RED);
+    line_gaps((int)m, d.t, d.tail);
+    plwidth(1.0);
+    axes("time t (s)", "position along the pipe (mm)",
+         "head and tail position, phases of the actuation cycle shaded (fig. 6b)");
+    legend L = {0};
+    legend_add(&L, PL_LEGEND_LINE, "head", C_BLUE, 1, 2.0, 0, NULL);
+    legend_add(&L, PL_LEGEND_LINE, "tail", C_RED, 1, 2.0, 0, NULL);
+    legend_add(&L, PL_LEGEND_COLOR_BOX, "I stretch", C_PH1, 1, 1.0, 0, NULL);
+    legend_add(&L, PL_LEGEND_COLOR_BOX, "II stretch jump", C_PH2, 1, 1.0, 0, NULL);
+    legend_add(&L, PL_LEGEND_COLOR_BOX, "III compress", C_PH3, 1, 1.0, 0, NULL);
+    legend_add(&L, PL_LEGEND_COLOR_BOX, "IV compress jump", C_PH4, 1, 1.0, 0, NULL);
+    legend_draw(&L, PL_POSITION_RIGHT | PL_POSITION_TOP | PL_POSITION_OUTSIDE |
+                        PL_POSITION_VIEWPORT,
+                0.015, 0.0, 0.85);
+    trace_free(&d);
+    return plot_end(err, n);
+}
+
+/* ---------------------------------------------------------------- crawl sweep (6d, 6e) */
+
+/* Categories of a sweep point: 0 valid (has a gait), 1..KC_CYCLE_N_CLASSES-1 the cycle class
+ * that is not "valid", KC_CYCLE_N_CLASSES failed otherwise. */
+static int sweep_category(const kc_sweep_row *w, double val)
+{
+    if (w->has_cycle && w->cls != KC_CYCLE_VALID)
+        return w->cls;
+    if (w->status != KC_OK || !isfinite(val))
+        return KC_CYCLE_N_CLASSES;
+    return 0;
+}
+
+static const PLINT cat_pattern[KC_CYCLE_N_CLASSES + 1] = {0, 3, 4, 5, 8, 0};
+
+/* A cell that has no gait: light grey with the category's hatching, or dark grey (failed). */
+static void invalid_cell(int cat, double x0, double x1, double y0, double y1)
+{
+    plcol0(cat == KC_CYCLE_N_CLASSES ? C_FAIL : C_LIGHT);
+    box_fill(x0, x1, y0, y1);
+    if (cat != KC_CYCLE_N_CLASSES) {
+        plcol0(C_DARK);
+        plpsty(cat_pattern[cat]);
+        plwidth(1.0);
+        box_fill(x0, x1, y0, y1);
+        plpsty(0);
+    }
+}
+
+static void grid_label(char *buf, size_t n, const kc_grid *g)
+{
+    char pat[160], esc[300];
+    const kc_schema_entry *e = NULL;
+    if (kc_schema_pattern(g->key, pat, sizeof pat) == 0)
+        e = kc_schema_find(pat);
+    escape(esc, sizeof esc, g->key);
+    if (e && e->unit && strcmp(e->unit, "-"))
+        snprintf(buf, n, "%s (%s)", esc, e->unit);
+    else
+        snprintf(buf, n, "%s", esc);
+}
+
+/* Half the spacing of a grid (cell half-width around a point). */
+static double half_step(const kc_grid *g)
+{
+    if (g->count > 1 && g->stop != g->start)
+        return 0.5 * fabs(g->stop - g->start) / (g->count - 1);
+    return g->start != 0 ? 0.05 * fabs(g->start) : 0.5;
+}
+
+static void sweep_legend(const int *present, int with_valid, PLINT position, double x, double y)
+{
+    static char text[KC_CYCLE_N_CLASSES + 1][96];
+    legend L = {0};
+    if (with_valid)
+        legend_add(&L, PL_LEGEND_LINE | PL_LEGEND_SYMBOL, "valid cycle: gait", C_BLUE, 1, 2.0, 0,
+                   "#(0850)");
+    for (int c = 1; c <= KC_CYCLE_N_CLASSES; c++) {
+        if (!present[c])
+            continue;
+        if (c == KC_CYCLE_N_CLASSES)
+            snprintf(text[c], sizeof text[c], "failed (see the CSV error column)");
+        else
+            snprintf(text[c], sizeof text[c], "no proper cycle: %s", kc_cycle_class_name(c));
+        legend_add(&L, PL_LEGEND_COLOR_BOX, text[c], c == KC_CYCLE_N_CLASSES ? C_FAIL : C_DARK, 1,
+                   1.0, cat_pattern[c], NULL);
+        if (c != KC_CYCLE_N_CLASSES)
+            L.box_scale[L.n - 1] = 1.1;
+    }
+    if (L.n)
+        legend_draw(&L, position, x, y, 0.8);
+}
+
+int kc_plot_sweep(const kc_scene *sc, const kc_grid *g, int n_grids, const kc_sweep_row *rows,
+                  long n_rows, const char *engine, const char *file, char *err, size_t n)
+{
+    if (kc_plot_check(file, err, n))
+        return KC_EDOM;
+    if (n_grids < 1 || n_grids > 2) {
+        snprintf(err, n, "%s: the sweep plot needs one or two --grid keys (got %d)", file,
+                 n_grids);
+        return KC_EDOM;
+    }
+    int ode = engine && !strcmp(engine, "ode");
+    const char *what = ode ? "gait_mm" : "gait_ideal_mm";
+    int present[KC_CYCLE_N_CLASSES + 1] = {0};
+    double vmin = INFINITY, vmax = -INFINITY;
+    long n_valid = 0;
+    for (long k = 0; k < n_rows; k++) {
+        double val = ode ? rows[k].gait : rows[k].gait_ideal;
+        int cat = sweep_category(&rows[k], val);
+        present[cat] = 1;
+        if (cat == 0) {
+            vmin = fmin(vmin, val);
+            vmax = fmax(vmax, val);
+            n_valid++;
+        }
+    }
+    char xl[400], yl[400], esc[600], title[900];
+    grid_label(xl, sizeof xl, &g[0]);
+    escape(esc, sizeof esc, sc->file);
+    snprintf(title, sizeof title, "crawl sweep: %s, engine %s, %ld points (%ld with a gait)", esc,
+             ode ? "ode" : "analytic", n_rows, n_valid);
+    int st = plot_begin(file, 1400, 760, err, n);
+    if (st)
+        return st;
+    page_title(title);
+    double hx = half_step(&g[0]);
+    double x0 = fmin(g[0].start, g[0].stop) - hx, x1 = fmax(g[0].start, g[0].stop) + hx;
+    if (n_grids == 1) {
+        double lo = vmin, hi = vmax;
+        pad_range(&lo, &hi, 0.08);
+        plvpor(0.08, 0.70, 0.12, 0.88);
+        plwind(x0, x1, lo, hi);
+        for (long k = 0; k < n_rows; k++) {
+            int cat = sweep_category(&rows[k], ode ? rows[k].gait : rows[k].gait_ideal);
+            if (cat)
+                invalid_cell(cat, rows[k].value[0] - hx, rows[k].value[0] + hx, lo, hi);
+        }
+        double *x = malloc((size_t)n_rows * sizeof *x), *y = malloc((size_t)n_rows * sizeof *y);
+        if (x && y) {
+            for (long k = 0; k < n_rows; k++) {
+                double val = ode ? rows[k].gait : rows[k].gait_ideal;
+                x[k] = rows[k].value[0];
+                y[k] = sweep_category(&rows[k], val) ? NAN : val;
+            }
+            plcol0(C_BLUE);
+            plwidth(2.0);
+            line_gaps((int)n_rows, x, y);
+            plssym(0.0, 0.8);
+            for (long k = 0; k < n_rows; k++)
+                if (isfinite(y[k]))
+                    plpoin(1, &x[k], &y[k], 17);
+            plssym(0.0, 1.0);
+            plwidth(1.0);
+        }
+        free(x);
+        free(y);
+        char ylab[64], t2[160];
+        snprintf(ylab, sizeof ylab, "gait (mm per cycle)");
+        snprintf(t2, sizeof t2, "%s against the grid key (fig. 6d)", what);
+        char t3[200];
+        escape(t3, sizeof t3, t2);
+        axes(xl, ylab, t3);
+        sweep_legend(present, n_valid > 0,
+                     PL_POSITION_RIGHT | PL_POSITION_TOP | PL_POSITION_OUTSIDE |
+                         PL_POSITION_VIEWPORT,
+                     0.015, 0.0);
+        return plot_end(err, n);
+    }
+    grid_label(yl, sizeof yl, &g[1]);
+    double hy = half_step(&g[1]);
+    double y0 = fmin(g[1].start, g[1].stop) - hy, y1 = fmax(g[1].start, g[1].stop) + hy;
+    plvpor(0.08, 0.62, 0.12, 0.88);
+    plwind(x0, x1, y0, y1);
+    cmap1_sequential();
+    if (!(vmax > vmin)) { /* one value (or none): a visible colour range around it */
+        double c = isfinite(vmin) ? vmin : 0.0, d = fmax(1.0, fabs(c) * 0.05);
+        vmin = c - d;
+        vmax = c + d;
+    }
+    int small = n_rows <= 144;
+    for (long k = 0; k < n_rows; k++) {
+        const kc_sweep_row *w = &rows[k];
+        double val = ode ? w->gait : w->gait_ideal, cx = w->value[0], cy = w->value[1];
+        int cat = sweep_category(w, val);
+        if (cat) {
+            invalid_cell(cat, cx - hx, cx + hx, cy - hy, cy + hy);
+            continue;
+        }
+        double u = (val - vmin) / (vmax - vmin);
+        plcol1(u);
+        box_fill(cx - hx, cx + hx, cy - hy, cy + hy);
+        if (small) { /* the value in the cell, dark on light colours */
+            char t[32];
+            snprintf(t, sizeof t, "%.3g", val);
+            plcol0(u > 0.55 ? C_FG : C_WHITE);
+            plschr(0.0, 0.75);
+            plptex(cx, cy - 0.15 * hy, 1.0, 0.0, 0.5, t);
+            plschr(0.0, 1.0);
+        }
+    }
+    char t2[200], t3[260];
+    snprintf(t2, sizeof t2, "%s over the grid (fig. 6d); hatched: no gait (fig. 6e)", what);
+    escape(t3, sizeof t3, t2);
+    axes(xl, yl, t3);
+    if (n_valid > 0) {
+        PLINT nval = 2, lab_opt = PL_COLORBAR_LABEL_RIGHT, sub_ticks = 0;
+        const char *labels[] = {"gait (mm per cycle)"}, *axis_opts[] = {"bcvtm"};
+        PLFLT ticks = 0.0, cw, ch, vals0[2] = {vmin, vmax};
+        const PLFLT *vals[] = {vals0};
+        plcol0(C_FG);
+        plschr(0.0, 0.85);
+        plcolorbar(&cw, &ch, PL_COLORBAR_GRADIENT | PL_COLORBAR_LABEL_RIGHT,
+                   PL_POSITION_RIGHT | PL_POSITION_OUTSIDE | PL_POSITION_VIEWPORT, 0.015, 0.0,
+                   0.025, 1.0, C_BG, C_FG, 1, 0.0, 0.0, 0, 0.0, 1, &lab_opt, labels, 1, axis_opts,
+                   &ticks, &sub_ticks, &nval, (PLFLT_MATRIX)vals);
+        plschr(0.0, 1.0);
+    }
+    sweep_legend(present, 0,
+                 PL_POSITION_RIGHT | PL_POSITION_TOP | PL_POSITION_OUTSIDE | PL_POSITION_VIEWPORT,
+                 0.14, 0.0);
+    return plot_end(err, n);
+}
+
+/* ---------------------------------------------------------------- simulated vs measured */
+
+static int finite_range(const double *t, const double *x, int m, double *t0, double *t1,
+                        double *lo, double *hi)
+{
+    int k = 0;
+    for (int i = 0; i < m; i++)
+        if (isfinite(t[i]) && isfinite(x[i])) {
+            *t0 = fmin(*t0, t[i]);
+            *t1 = fmax(*t1, t[i]);
+            *lo = fmin(*lo, x[i]);
+            *hi = fmax(*hi, x[i]);
+            k++;
+        }
+    return k;
+}
+
+int kc_plot_compare(const char *file, const double *t_sim, const double *x_sim, int n_sim,
+                    const double *t_meas, const double *x_meas, int n_meas, char *err, size_t n)
+{
+    if (kc_plot_check(file, err, n))
+        return KC_EDOM;
+    double t0 = INFINITY, t1 = -INFINITY, lo = INFINITY, hi = -INFINITY;
+    int fs = n_sim > 0 && t_sim && x_sim ? finite_range(t_sim, x_sim, n_sim, &t0, &t1, &lo, &hi)
+                                         : 0;
+    int fm = n_meas > 0 && t_meas && x_meas
+                 ? finite_range(t_meas, x_meas, n_meas, &t0, &t1, &lo, &hi)
+                 : 0;
+    if (!fs || !fm) {
+        snprintf(err, n, "%s: the comparison needs at least one finite point of %s", file,
+                 !fs ? "the simulated series" : "the measured series");
+        return KC_EDOM;
+    }
+    if (!(t1 > t0))
+        t1 = t0 + 1.0;
+    pad_range(&lo, &hi, 0.05);
+    int st = plot_begin(file, 1200, 650, err, n);
+    if (st)
+        return st;
+    plvpor(0.08, 0.78, 0.12, 0.90);
+    plwind(t0, t1, lo, hi);
+    plcol0(C_BLUE);
+    plwidth(2.0);
+    line_gaps(n_sim, t_sim, x_sim);
+    plcol0(C_FG);
+    plwidth(1.5);
+    line_gaps(n_meas, t_meas, x_meas);
+    int marks = n_meas <= 300;
+    if (marks) {
+        plssym(0.0, 0.9);
+        for (int i = 0; i < n_meas; i++)
+            if (isfinite(t_meas[i]) && isfinite(x_meas[i]))
+                plpoin(1, &t_meas[i], &x_meas[i], 4);
+        plssym(0.0, 1.0);
+    }
+    plwidth(1.0);
+    axes("time t (s)", "head position (mm)", "head position: simulated and measured");
+    legend L = {0};
+    legend_add(&L, PL_LEGEND_LINE, "simulated", C_BLUE, 1, 2.0, 0, NULL);
+    legend_add(&L, marks ? PL_LEGEND_LINE | PL_LEGEND_SYMBOL : PL_LEGEND_LINE, "measured", C_FG, 1,
+               1.5, 0, "#(0840)");
+    legend_draw(&L, PL_POSITION_RIGHT | PL_POSITION_TOP | PL_POSITION_OUTSIDE |
+                        PL_POSITION_VIEWPORT,
+                0.015, 0.0, 0.85);
+    return plot_end(err, n);
+}

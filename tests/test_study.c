@@ -1,0 +1,167 @@
+/* Design studies: the sweep against the paper's statements (figure 6d/6e), threads against
+ * a serial run; the measured-gait comparison and the calibration against a simulated
+ * measurement whose parameters are known. Lengths in mm, time in s. */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <omp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "model/cycle.h"
+#include "sim/compare.h"
+#include "sim/fit.h"
+#include "sim/sweep.h"
+#include "tests/check.h"
+
+#define PROTO "scenes/prototype.cfg"
+
+/* The table 1 family over (lambda_I, lambda_II). */
+static void test_sweep_claims(void)
+{
+    kc_grid g[2];
+    char err[1024];
+    CHECK(kc_grid_parse("segments.0.lambda=0.8:0.9:2", &g[0], err, sizeof err) == KC_OK);
+    CHECK(kc_grid_parse("segments.1.lambda=0.55:0.75:5", &g[1], err, sizeof err) == KC_OK);
+    kc_sweep_row rows[10], serial[10];
+    omp_set_num_threads(2);
+    CHECK(kc_sweep_run(PROTO, NULL, 0, g, 2, "analytic", rows, NULL, err, sizeof err) == KC_OK);
+    omp_set_num_threads(1);
+    CHECK(kc_sweep_run(PROTO, NULL, 0, g, 2, "analytic", serial, NULL, err, sizeof err) == KC_OK);
+    /* threads change nothing, row order included */
+    CHECK(memcmp(rows, serial, sizeof rows) == 0);
+    for (int k = 0; k < 10; k++)
+        CHECK(rows[k].status == KC_OK && rows[k].cls == KC_CYCLE_VALID);
+    for (int i = 0; i < 2; i++)
+        for (int j = 0; j + 1 < 5; j++) /* the gait grows with the weaker segment's lambda */
+            CHECK(rows[5 * i + j + 1].gait_ideal > rows[5 * i + j].gait_ideal + 5.0);
+    for (int j = 0; j < 3; j++) /* ... and hardly depends on the stronger one's (to 0.65) */
+        CHECK_REL(rows[j].gait_ideal, rows[5 + j].gait_ideal, 0.05);
+    /* row order: the first grid varies slowest */
+    CHECK(rows[4].value[0] == 0.8 && rows[5].value[0] == 0.9);
+    CHECK_NEAR(rows[1].value[1], 0.6, 1e-15);
+
+    /* close lambdas: several jumps (case ii); equal ones: no four-phase cycle (case iii);
+     * failed points keep their error and the sweep goes on */
+    CHECK(kc_grid_parse("segments.1.lambda=0.78:0.8:2", &g[1], err, sizeof err) == KC_OK);
+    CHECK(kc_grid_parse("segments.0.lambda=0.8:0.8:1", &g[0], err, sizeof err) == KC_OK);
+    CHECK(kc_sweep_run(PROTO, NULL, 0, g, 2, "analytic", rows, NULL, err, sizeof err) == KC_OK);
+    CHECK(rows[0].has_cycle && rows[0].cls == KC_CYCLE_MULTIPLE_JUMPS &&
+          (rows[0].n_jumps[0] > 1 || rows[0].n_jumps[1] > 1));
+    CHECK(rows[1].has_cycle && rows[1].cls != KC_CYCLE_VALID); /* L0 differ: "irregular" */
+    CHECK(rows[0].status != KC_OK && strstr(rows[0].error, "cycle") && isnan(rows[0].gait_ideal));
+
+    /* grid errors */
+    CHECK(kc_grid_parse("segments.0.lambda=0.8:0.9", &g[0], err, sizeof err) == KC_ESCENE);
+    CHECK(kc_grid_parse("nosuch.key=1:2:3", &g[0], err, sizeof err) == KC_ESCENE &&
+          strstr(err, "nosuch.key"));
+    CHECK(kc_grid_parse("segments.0.N=3:8:4", &g[0], err, sizeof err) == KC_ESCENE &&
+          strstr(err, "integer"));
+    CHECK(kc_grid_parse("segments.0.N=3:9:4", &g[0], err, sizeof err) == KC_OK);
+}
+
+/* A simulated measurement: the head of a traced run with the given overrides, from time t0
+ * on (so the record starts at an arbitrary phase), shifted in position, written as CSV. */
+static void make_measurement(const char *file, const char *const *sets, int n, double t0)
+{
+    kc_scene sc;
+    char err[1024];
+    CHECK(kc_scene_load(&sc, PROTO, sets, n, err, sizeof err) == KC_OK);
+    FILE *tr = tmpfile(), *out = fopen(file, "w");
+    kc_run_result r;
+    CHECK(tr && out && kc_run(&sc, tr, &r, err, sizeof err) == KC_OK);
+    kc_run_free(&r);
+    rewind(tr);
+    char line[4096];
+    fprintf(out, "# simulated\ntail_mm,t_s,head_mm\n"); /* any column order */
+    if (fgets(line, sizeof line, tr))
+        while (fgets(line, sizeof line, tr)) {
+            double v[9];
+            char ph[8];
+            if (sscanf(line, "%lf,%7[^,],%lf,%lf,%lf,%lf,%lf,%lf,%lf", &v[0], ph, &v[2], &v[3],
+                       &v[4], &v[5], &v[6], &v[7], &v[8]) == 9 && v[0] > t0)
+                fprintf(out, "%.9f,%.9f,%.9f\n", v[7] + 3.0, v[0] - t0 + 0.5, v[8] + 3.0);
+        }
+    fclose(tr);
+    fclose(out);
+}
+
+static void test_compare(void)
+{
+    const char *file = "test_study_measured.csv";
+    const char *truth[] = {"segments.1.lambda=0.63", "drive.cycles=5"};
+    make_measurement(file, truth, 2, 1.7);
+    kc_measured m;
+    char err[1024];
+    CHECK(kc_measured_read(file, &m, err, sizeof err) == KC_OK && m.tail != NULL);
+    kc_scene sc;
+    const char *same[] = {"segments.1.lambda=0.63"};
+    CHECK(kc_scene_load(&sc, PROTO, same, 1, err, sizeof err) == KC_OK);
+    sc.measured_cycle_time = NAN; /* detect the period */
+    kc_comparison c;
+    CHECK(kc_compare(&sc, &m, 0.0, &c, err, sizeof err) == KC_OK);
+    CHECK(!strcmp(c.period_source, "detected"));
+    CHECK_REL(c.period, 6.8, 0.01);
+    CHECK(c.n_cycles >= 3);
+    CHECK_REL(c.gait_mean, c.sim_gait, 1e-3);
+    CHECK(c.trajectory_rms < 0.05);
+    kc_comparison_free(&c);
+    /* another design: the comparison sees the difference */
+    CHECK(kc_scene_load(&sc, PROTO, NULL, 0, err, sizeof err) == KC_OK);
+    CHECK(kc_compare(&sc, &m, 6.8, &c, err, sizeof err) == KC_OK);
+    CHECK(!strcmp(c.period_source, "--period"));
+    CHECK(fabs(c.sim_gait - c.gait_mean) > 3.0 && c.trajectory_rms > 1.0);
+    kc_comparison_free(&c);
+
+    /* calibration: recover lambda_II from 0.6; mu does not show in this gait */
+    kc_fit_result r;
+    memset(&r, 0, sizeof r);
+    r.n_free = 2;
+    CHECK(kc_fit_parse("segments.1.lambda:0.58:0.7", &r.p[0], err, sizeof err) == KC_OK);
+    CHECK(kc_fit_parse("pipe.mu:0.3:1.2", &r.p[1], err, sizeof err) == KC_OK);
+    CHECK(kc_fit(PROTO, (const char *[]){"measured.cycle_time=6.8"}, 1, &m, 0.0, &r, err,
+                 sizeof err) == KC_OK);
+    CHECK_NEAR(r.p[0].value, 0.63, 1e-3);
+    CHECK(r.p[0].identifiable && !r.p[1].identifiable);
+    CHECK(r.ssr < 1e-3 * r.ssr0);
+    kc_measured_free(&m);
+    remove(file);
+
+    /* malformed records: clear errors with the line */
+    static const struct {
+        const char *text, *want;
+    } bad[] = {
+        {"t_s,head\n0,1\n", ":1: missing column head_mm"},
+        {"t_s,head_mm\n0,1\n1,abc\n", ":3: column head_mm: 'abc'"},
+        {"t_s,head_mm\n0,1\n1,2\n1,3\n", ":4: t_s = 1 is not after"},
+        {"t_s,head_mm,tail_mm\n0,1,2\n1,2\n", ":3: 2 fields"},
+        {"t_s,head_mm\n0,1\n", "at least 2"},
+        {"", "empty"},
+    };
+    for (size_t k = 0; k < sizeof bad / sizeof *bad; k++) {
+        FILE *f = fopen(file, "w");
+        fputs(bad[k].text, f);
+        fclose(f);
+        CHECK(kc_measured_read(file, &m, err, sizeof err) == KC_ESCENE);
+        CHECK(strstr(err, file) && strstr(err, bad[k].want));
+        if (!strstr(err, bad[k].want))
+            fprintf(stderr, "  got: %s\n", err);
+    }
+    FILE *f = fopen(file, "w");
+    fputs("t_s,head_mm\n0,0\n1,1\n2,2\n", f);
+    fclose(f);
+    CHECK(kc_measured_read(file, &m, err, sizeof err) == KC_OK);
+    CHECK(kc_compare(&sc, &m, 0.0, &c, err, sizeof err) == KC_ESCENE && strstr(err, "shorter"));
+    kc_comparison_free(&c);
+    kc_measured_free(&m);
+    remove(file);
+    CHECK(kc_fit_parse("pipe.mu:2:1", &r.p[0], err, sizeof err) == KC_ESCENE);
+    CHECK(kc_fit_parse("drive.cycles", &r.p[0], err, sizeof err) == KC_ESCENE);
+}
+
+int main(void)
+{
+    test_sweep_claims();
+    test_compare();
+    return check_report();
+}

@@ -1,0 +1,130 @@
+#!/usr/bin/env bash
+# `crawl sweep` run serially, with OpenMP threads and across MPI processes (mpirun): the CSV
+# files must be byte-identical (row order included); under mpirun rank 0 alone writes, errors
+# come once and every rank exits with the same status; a plain run never initialises MPI.
+# Usage (from the repository root): CRAWL=build/crawl bash tests/test_sweep.sh
+# Exit 0 passed, 1 failed, 77 (ctest: skipped) when mpirun cannot start 2 processes here.
+set -u
+CRAWL=${CRAWL:?set CRAWL to the crawl binary}
+PROTO=scenes/prototype.cfg
+T=$(mktemp -d) || exit 1
+trap 'rm -rf "$T"' EXIT
+
+# mpirun as root needs these two (Open MPI refuses root otherwise); --oversubscribe lets it
+# start more ranks than cores. Nothing else is needed in the Debian 12 container; the ob1
+# messaging layer (shared memory on one machine) only saves the 0.3 s that each start spends
+# probing for UCX / libfabric network devices.
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_pml=${OMPI_MCA_pml:-ob1}
+# Open MPI's own allocations are not freed at exit: no leak check of mpirun-started processes
+# (only matters for crawl_san; ASan and UBSan still check everything else)
+MPIENV=(env "ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0")
+mpi() { # mpi N ARGS...: crawl ARGS under mpirun -n N (a hang fails after 60 s)
+    local np=$1; shift
+    "${MPIENV[@]}" timeout 60 mpirun --oversubscribe -n "$np" "$CRAWL" "$@"
+}
+
+pass=0 fail=0
+check() { # check DESCRIPTION COMMAND... : the command must succeed
+    local what=$1; shift
+    if "$@"; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL: $what" >&2; fi
+}
+# run WHO ARGS...: WHO is "serial" (crawl ARGS) or "mpiN" (mpi N ARGS); stdout in $T/out,
+# stderr in $T/err, exit status in $rc. A sanitizer report is a failure of its own.
+run() {
+    local who=$1; shift
+    if [ "$who" = serial ]; then "$CRAWL" "$@" >"$T/out" 2>"$T/err"; rc=$?
+    else mpi "${who#mpi}" "$@" >"$T/out" 2>"$T/err"; rc=$?; fi
+    if grep -qE 'Sanitizer|runtime error' "$T/err"; then
+        fail=$((fail + 1)); echo "FAIL: sanitizer report from ($who) crawl $*" >&2; cat "$T/err" >&2
+    fi
+}
+is() { [ "$1" = "$2" ] || { echo "  got '$1', want '$2'" >&2; return 1; }; }
+same() { cmp "$1" "$2" || { diff "$1" "$2" | head -5 >&2; return 1; }; }
+count() { grep -cF -- "$2" "$1"; } # count FILE TEXT: lines of FILE with TEXT
+
+G=(--grid segments.0.lambda=0.7:1:4 --grid segments.1.lambda=0.55:0.8:6) # 24 points, 2 fail
+ODE=(--engine ode --set drive.cycles=1 --grid segments.0.lambda=0.75:0.85:3)
+
+# ---- serial and OpenMP (analytic engine); a plain run leaves no Open MPI session directory
+mkdir "$T/tmp"
+OMP_NUM_THREADS=1 TMPDIR=$T/tmp run serial sweep "$PROTO" "${G[@]}" --engine analytic --csv "$T/serial.csv"
+check "serial sweep exits 0" is "$rc" 0
+check "serial sweep: 25 lines" is "$(wc -l <"$T/serial.csv")" 25
+check "serial sweep: 2 failed points" is "$(count "$T/serial.csv" ',error,"')" 2
+check "a plain sweep does not initialise MPI" is "$(ls -A "$T/tmp")" ""
+OMP_NUM_THREADS=2 run serial sweep "$PROTO" "${G[@]}" --csv "$T/omp2.csv"
+check "2 threads exits 0" is "$rc" 0
+check "2 threads: the serial CSV" same "$T/serial.csv" "$T/omp2.csv"
+run serial sweep "$PROTO" "${ODE[@]}" --csv "$T/ode_serial.csv"
+check "ode sweep exits 0" is "$rc" 0
+check "ode sweep: 3 ok points" is "$(count "$T/ode_serial.csv" ',ok,')" 3
+
+# ---- mpirun
+if ! command -v mpirun >/dev/null; then
+    mpi_skip="mpirun is not installed"
+elif ! timeout 60 mpirun --oversubscribe -n 2 true >"$T/probe" 2>&1; then
+    mpi_skip="mpirun -n 2 true fails here: $(head -5 "$T/probe")"
+fi
+if [ -z "${mpi_skip:-}" ]; then
+    OMP_NUM_THREADS=1 run mpi2 sweep "$PROTO" "${G[@]}" --engine analytic --csv "$T/mpi2.csv"
+    check "mpirun -n 2 exits 0" is "$rc" 0
+    check "mpirun -n 2: the serial CSV" same "$T/serial.csv" "$T/mpi2.csv"
+    check "mpirun -n 2 with --csv FILE: nothing on stdout" is "$(wc -c <"$T/out")" 0
+    check "mpirun -n 2: no temporary files left" is "$(ls "$T" | grep -c 'mpi2.csv.tmp')" 0
+    OMP_NUM_THREADS=2 run mpi2 sweep "$PROTO" "${G[@]}" --csv -
+    check "mpirun -n 2, 2 threads each, --csv -: the serial CSV on stdout" same "$T/serial.csv" "$T/out"
+    run mpi5 sweep "$PROTO" "${G[@]}" --csv "$T/mpi5.csv" # uneven shares: 5 5 5 5 4
+    check "mpirun -n 5 exits 0" is "$rc" 0
+    check "mpirun -n 5: the serial CSV" same "$T/serial.csv" "$T/mpi5.csv"
+    run serial sweep "$PROTO" --grid segments.0.lambda=0.8:0.8:1 --csv "$T/one.csv"
+    run mpi2 sweep "$PROTO" --grid segments.0.lambda=0.8:0.8:1 --csv "$T/one_mpi.csv"
+    check "one point on 2 ranks (rank 1 idle) exits 0" is "$rc" 0
+    check "one point on 2 ranks: the serial CSV" same "$T/one.csv" "$T/one_mpi.csv"
+    run mpi2 sweep "$PROTO" "${G[@]}"
+    check "mpirun summary exits 0" is "$rc" 0
+    check "mpirun: one summary line, from rank 0" is "$(wc -l <"$T/out")" 1
+    check "mpirun summary counts the points" is "$(count "$T/out" '24 points (2 failed)')" 1
+    if command -v jq >/dev/null; then
+        run mpi2 sweep "$PROTO" "${G[@]}" --json
+        check "mpirun --json: one document with the points" \
+            jq -se 'length == 1 and .[0].points == 24 and .[0].failed == 2' "$T/out" >/dev/null
+    fi
+    run mpi2 sweep "$PROTO" "${ODE[@]}" --csv "$T/ode_mpi.csv"
+    check "ode sweep under mpirun -n 2 exits 0" is "$rc" 0
+    check "ode sweep under mpirun -n 2: the serial CSV" same "$T/ode_serial.csv" "$T/ode_mpi.csv"
+
+    # errors: the message once, the same status on every rank (each rank's status via bash)
+    ranks() { # ranks ARGS...: mpirun -n 2 crawl ARGS, each rank's exit status in $T/rcs
+        rm -f "$T/rcs"
+        "${MPIENV[@]}" timeout 60 mpirun --oversubscribe -n 2 bash -c \
+            '"$0" "$@"; s=$?; echo "$s" >"'"$T"'/rcs.$OMPI_COMM_WORLD_RANK"; exit "$s"' "$CRAWL" "$@" \
+            >"$T/out" 2>"$T/err"
+        rc=$?
+        cat "$T"/rcs.* 2>/dev/null | sort | uniq -c | awk '{ printf "%s x %s;", $1, $2 }' >"$T/rcs"
+        rm -f "$T"/rcs.*
+    }
+    ranks sweep tests/scenes/range_lambda.cfg "${G[@]}" --csv "$T/bad.csv"
+    check "bad scene under mpirun exits 2" is "$rc" 2
+    check "bad scene: both ranks exit 2" is "$(cat "$T/rcs")" "2 x 2;"
+    check "bad scene: the message once" is "$(count "$T/err" 'segments.1.lambda: 1.5 is out of range')" 1
+    check "bad scene: no CSV" [ ! -e "$T/bad.csv" ]
+    ranks sweep "$PROTO" --grid foo=1:2:3
+    check "bad grid key under mpirun exits 2" is "$rc" 2
+    check "bad grid key: both ranks exit 2" is "$(cat "$T/rcs")" "2 x 2;"
+    check "bad grid key: one message" is "$(count "$T/err" 'crawl: ')" 1
+    ranks sweep "$PROTO" "${G[@]}" --csv "$T/no/such/dir.csv"
+    check "unwritable CSV under mpirun exits 1" is "$rc" 1
+    check "unwritable CSV: both ranks exit 1" is "$(cat "$T/rcs")" "2 x 1;"
+    check "unwritable CSV: the message once" is "$(count "$T/err" 'crawl: ')" 1
+    ranks sweep "$PROTO" "${G[@]}" --csv "$T/ok.csv"
+    check "a good sweep: both ranks exit 0" is "$(cat "$T/rcs")" "2 x 0;"
+    check "a good sweep through bash: the serial CSV" same "$T/serial.csv" "$T/ok.csv"
+fi
+
+echo "test_sweep.sh: $pass passed, $fail failed"
+[ "$fail" -eq 0 ] || exit 1
+if [ -n "${mpi_skip:-}" ]; then
+    echo "test_sweep.sh: SKIPPED the mpirun checks: $mpi_skip" >&2
+    exit 77
+fi
+exit 0
