@@ -290,7 +290,7 @@ static int cmd_path(int argc, char **argv)
 static int cmd_run(int argc, char **argv)
 {
     cmd_args a;
-    if (parse_args("run", "--json --set --cycles --trace --cycles-csv", argc, argv, &a)) {
+    if (parse_args("run", "--json --set --cycles --trace --cycles-csv --plot", argc, argv, &a)) {
         usage(stderr);
         return EXIT_USAGE;
     }
@@ -308,16 +308,29 @@ static int cmd_run(int argc, char **argv)
     if (!strcmp(sc.engine, "ode") && isnan(sc.pipe_radius))
         fprintf(stderr, "crawl: %s: no pipe.radius: nothing can touch, the analytic engine "
                         "runs (ODE is not started)\n", sc.file);
+    if (a.plot && kc_plot_check(a.plot, err, sizeof err)) {
+        fprintf(stderr, "crawl: --plot %s\n", err);
+        return EXIT_USAGE;
+    }
+    /* --plot reads the trace back: from the --trace file, else from a temporary file */
+    FILE *plot_trace = NULL;
+    if (a.plot && !a.trace && !(plot_trace = tmpfile())) {
+        fprintf(stderr, "crawl: --plot %s: cannot create a temporary file for the trace\n",
+                a.plot);
+        return EXIT_SOLVER;
+    }
     kc_out trace;
     if (a.trace && kc_out_open(&trace, a.trace, err, sizeof err)) {
         fprintf(stderr, "crawl: %s\n", err);
         return EXIT_SOLVER;
     }
     kc_run_result r;
-    int st = kc_run(&sc, a.trace ? trace.f : NULL, &r, err, sizeof err);
+    int st = kc_run(&sc, a.trace ? trace.f : plot_trace, &r, err, sizeof err);
     if (st) {
         if (a.trace)
             kc_out_abort(&trace);
+        if (plot_trace)
+            fclose(plot_trace);
         fprintf(stderr, "crawl: %s\n", err);
         kc_run_free(&r);
         return st == KC_ESCENE ? EXIT_USAGE : EXIT_SOLVER;
@@ -331,6 +344,22 @@ static int cmd_run(int argc, char **argv)
         fprintf(stderr, "crawl: %s\n", err);
         rc = EXIT_SOLVER;
     }
+    if (!rc && a.plot) {
+        double t_plot = kc_wall_time();
+        FILE *in = plot_trace ? plot_trace : fopen(a.trace, "r");
+        plot_trace = NULL;
+        if (!in)
+            snprintf(err, sizeof err, "--plot %s: cannot read the trace %s back", a.plot, a.trace);
+        if (!in || kc_plot_run(&sc, &r, in, a.plot, err, sizeof err)) {
+            fprintf(stderr, "crawl: %s\n", err);
+            rc = EXIT_SOLVER;
+        }
+        if (in)
+            fclose(in);
+        kc_stage_ran(&r.stages, "plot", kc_wall_time() - t_plot);
+    }
+    if (plot_trace)
+        fclose(plot_trace);
     if (!rc) {
         if (a.json) {
             print_json(kc_run_json(&sc, &r));
@@ -345,7 +374,7 @@ static int cmd_run(int argc, char **argv)
 static int cmd_sweep(int argc, char **argv)
 {
     cmd_args a;
-    if (parse_args("sweep", "--json --set --grid --engine --csv", argc, argv, &a)) {
+    if (parse_args("sweep", "--json --set --grid --engine --csv --plot", argc, argv, &a)) {
         usage(stderr);
         return EXIT_USAGE;
     }
@@ -370,6 +399,14 @@ static int cmd_sweep(int argc, char **argv)
         np *= g[k].count;
     if (np > KC_SWEEP_MAX_POINTS) {
         fprintf(stderr, "crawl sweep: %.0f points (allowed: at most %d)\n", np, KC_SWEEP_MAX_POINTS);
+        return EXIT_USAGE;
+    }
+    if (a.plot && kc_plot_check(a.plot, err, sizeof err)) {
+        fprintf(stderr, "crawl sweep: --plot %s\n", err);
+        return EXIT_USAGE;
+    }
+    if (a.plot && a.n_grids > 2) {
+        fprintf(stderr, "crawl sweep: --plot needs one or two --grid keys (got %d)\n", a.n_grids);
         return EXIT_USAGE;
     }
     static kc_scene sc;
@@ -406,6 +443,11 @@ static int cmd_sweep(int argc, char **argv)
             fprintf(stderr, "crawl: %s\n", err);
     } else if (!rc && a.csv)
         kc_sweep_csv(stdout, g, a.n_grids, rows, n, sc.n_segments);
+    if (!rc && a.plot &&
+        kc_plot_sweep(&sc, g, a.n_grids, rows, n, engine, a.plot, err, sizeof err)) {
+        fprintf(stderr, "crawl: %s\n", err);
+        rc = EXIT_SOLVER;
+    }
     long failed = 0;
     for (long k = 0; k < n; k++)
         failed += rows[k].status != KC_OK;

@@ -141,7 +141,7 @@ static int plot_begin(const char *file, int width, int height, char *err, size_t
     plscmap0(pal_r, pal_g, pal_b, C_NCOL);
     plinit();
     pladv(0);
-    plschr(0.0, 1.0);
+    text_size(1.0);
     plwidth(1.0);
     return KC_OK;
 }
@@ -192,6 +192,12 @@ static int plot_end(char *err, size_t n)
 }
 
 /* ---------------------------------------------------------------- drawing helpers */
+
+/* Character height, relative to the plots' base size (0.8 of PLplot's default). */
+static void text_size(double scale)
+{
+    plschr(0.0, 0.8 * scale);
+}
 
 /* Text for PLplot: '#' starts an escape sequence, so a literal one is doubled. */
 static void escape(char *out, size_t n, const char *in)
@@ -248,10 +254,10 @@ static void axes(const char *xlabel, const char *ylabel, const char *title)
     plwidth(1.0);
     pllsty(1);
     plbox("bcnst", 0.0, 0, "bcnstv", 0.0, 0);
-    plmtex("b", 3.0, 0.5, 0.5, xlabel);
-    plmtex("l", 4.2, 0.5, 0.5, ylabel);
+    plmtex("b", 2.8, 0.5, 0.5, xlabel);
+    plmtex("l", 3.6, 0.5, 0.5, ylabel);
     if (title)
-        plmtex("t", 1.2, 0.5, 0.5, title);
+        plmtex("t", 1.0, 0.5, 0.5, title);
 }
 
 /* One line of text at the top of the page. */
@@ -260,9 +266,9 @@ static void page_title(const char *text)
     plvpor(0.0, 1.0, 0.0, 1.0);
     plwind(0.0, 1.0, 0.0, 1.0);
     plcol0(C_FG);
-    plschr(0.0, 1.1);
+    text_size(1.1);
     plptex(0.5, 0.965, 1.0, 0.0, 0.5, text);
-    plschr(0.0, 1.0);
+    text_size(1.0);
 }
 
 /* Polygon of the rectangle [x0,x1]x[y0,y1] where a x + b y + c > 0 (Sutherland-Hodgman on one
@@ -318,13 +324,28 @@ static void legend_add(legend *L, PLINT opt, const char *text, PLINT col, PLINT 
     L->sym[k] = symbol ? symbol : "";
 }
 
-static void legend_draw(const legend *L, PLINT position, double x, double y, double text_scale)
+static void legend_draw(const legend *L, PLINT position, double x, double y, double text_scale,
+                        int columns)
 {
     PLFLT w, h;
-    pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, position, x, y, 0.06,
-             C_BG, C_FG, 1, 0, 0, L->n, L->opt, 1.0, text_scale, 2.0, 0.0, L->text_col,
-             L->text, L->box_col, L->box_pat, L->box_scale, L->box_lw, L->line_col, L->line_sty,
-             L->line_w, L->sym_col, L->sym_scale, L->sym_num, L->sym);
+    int rows = columns > 1 ? (L->n + columns - 1) / columns : 0;
+    pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, position, x, y, 0.05,
+             C_BG, C_FG, 1, rows, columns > 1 ? columns : 0, L->n, L->opt, 1.0, text_scale, 2.0,
+             0.0, L->text_col, L->text, L->box_col, L->box_pat, L->box_scale, L->box_lw,
+             L->line_col, L->line_sty, L->line_w, L->sym_col, L->sym_scale, L->sym_num, L->sym);
+}
+
+/* Text with a dark halo, readable on light and dark backgrounds; dx, dy: one halo offset in
+ * world units. */
+static void halo_text(double x, double y, double just, const char *t, double dx, double dy)
+{
+    static const double o[8][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1},
+                                   {0.7, 0.7}, {-0.7, 0.7}, {0.7, -0.7}, {-0.7, -0.7}};
+    plcol0(C_FG);
+    for (int k = 0; k < 8; k++)
+        plptex(x + o[k][0] * dx, y + o[k][1] * dy, 1.0, 0.0, just, t);
+    plcol0(C_WHITE);
+    plptex(x, y, 1.0, 0.0, just, t);
 }
 
 /* ---------------------------------------------------------------- crawl path (3b, 5c) */
@@ -467,19 +488,19 @@ static void landscape_panel(const kc_report *r, const kc_landscape *g, double **
         if (ly - dy < g->l0)
             ly = y + dy;
         plcol0(C_WHITE);
-        plschr(0.0, 1.15);
+        text_size(1.15);
         plptex(lx, ly, 1.0, 0.0, just, kc_point_names[k]);
-        plschr(0.0, 1.0);
+        text_size(1.0);
     }
     axes("total length l#dt#u (mm)", "length of segment I, l#dI#u (mm)",
          "energy landscape E#dt#u(l#dt#u, l#dI#u) and equilibrium paths (fig. 3b)");
     /* the masked region's meaning */
     plcol0(C_DARK);
-    plschr(0.0, 0.8);
+    text_size(0.8);
     double tx = g->lt0 + 0.05 * (g->lt1 - g->lt0), ty = tx - sII->lo + 0.22 * (g->l1 - g->l0);
     if (ty < g->l1)
         plptex(tx, ty, 1.0, 1.0, 0.0, "infeasible: segment II beyond its stops");
-    plschr(0.0, 1.0);
+    text_size(1.0);
     legend L = {0};
     legend_add(&L, PL_LEGEND_LINE, "stretch path", C_ORANGE, 1, 2.5, 0, NULL);
     legend_add(&L, PL_LEGEND_LINE, "compress path", C_CYAN, 1, 2.5, 0, NULL);
@@ -494,12 +515,12 @@ static void landscape_panel(const kc_report *r, const kc_landscape *g, double **
     PLINT sub_ticks = 0;
     const PLFLT *vals[] = {clev};
     plcol0(C_FG);
-    plschr(0.0, 0.85);
+    text_size(0.85);
     plcolorbar(&cw, &ch, PL_COLORBAR_SHADE | PL_COLORBAR_LABEL_RIGHT,
                PL_POSITION_RIGHT | PL_POSITION_OUTSIDE | PL_POSITION_VIEWPORT, 0.015, 0.0, 0.025,
                1.0, C_BG, C_FG, 1, 0.0, 0.0, 0, 0.0, 1, &lab_opt, labels, 1, axis_opts, &ticks,
                &sub_ticks, &nval, (PLFLT_MATRIX)vals);
-    plschr(0.0, 1.0);
+    text_size(1.0);
 }
 
 static void anchor_panel(const kc_report *r, double vp[4])
@@ -545,12 +566,12 @@ static void anchor_panel(const kc_report *r, double vp[4])
         plwidth(1.0);
         char t[96];
         snprintf(t, sizeof t, "pipe radius R#dp#u = %.4g mm", rp);
-        plschr(0.0, 0.85);
+        text_size(0.85);
         plptex(x1 - 0.02 * (x1 - x0), rp + 0.015 * (hi - lo), 1.0, 0.0, 1.0, t);
         plcol0(C_GREEN);
         plptex(x1 - 0.02 * (x1 - x0), hi - 0.05 * (hi - lo), 1.0, 0.0, 1.0,
                "R#da#u > R#dp#u: the foam grips the wall");
-        plschr(0.0, 1.0);
+        text_size(1.0);
     }
     static const char *names[2][2] = {
         {"segment I anchors, stretch", "segment I anchors, compress"},
@@ -1042,9 +1063,9 @@ int kc_plot_sweep(const kc_scene *sc, const kc_grid *g, int n_grids, const kc_sw
             char t[32];
             snprintf(t, sizeof t, "%.3g", val);
             plcol0(u > 0.55 ? C_FG : C_WHITE);
-            plschr(0.0, 0.75);
+            text_size(0.75);
             plptex(cx, cy - 0.15 * hy, 1.0, 0.0, 0.5, t);
-            plschr(0.0, 1.0);
+            text_size(1.0);
         }
     }
     char t2[200], t3[260];
@@ -1057,12 +1078,12 @@ int kc_plot_sweep(const kc_scene *sc, const kc_grid *g, int n_grids, const kc_sw
         PLFLT ticks = 0.0, cw, ch, vals0[2] = {vmin, vmax};
         const PLFLT *vals[] = {vals0};
         plcol0(C_FG);
-        plschr(0.0, 0.85);
+        text_size(0.85);
         plcolorbar(&cw, &ch, PL_COLORBAR_GRADIENT | PL_COLORBAR_LABEL_RIGHT,
                    PL_POSITION_RIGHT | PL_POSITION_OUTSIDE | PL_POSITION_VIEWPORT, 0.015, 0.0,
                    0.025, 1.0, C_BG, C_FG, 1, 0.0, 0.0, 0, 0.0, 1, &lab_opt, labels, 1, axis_opts,
                    &ticks, &sub_ticks, &nval, (PLFLT_MATRIX)vals);
-        plschr(0.0, 1.0);
+        text_size(1.0);
     }
     sweep_legend(present, 0,
                  PL_POSITION_RIGHT | PL_POSITION_TOP | PL_POSITION_OUTSIDE | PL_POSITION_VIEWPORT,

@@ -517,6 +517,7 @@ json_t *kc_run_json(const kc_scene *sc, const kc_run_result *r)
     json_object_set_new(root, "steps", json_integer(r->steps));
     json_object_set_new(root, "steps_analytic", json_integer(r->steps_ideal));
     json_object_set_new(root, "kinematic_cycles", json_integer(r->kin_cycles));
+    json_object_set_new(root, "ode_messages", json_integer(r->ode_messages));
     return root;
 }
 
@@ -555,6 +556,9 @@ void kc_run_text(const kc_scene *sc, const kc_run_result *r, FILE *f)
         fprintf(f, "%s %s %.4f s", k ? "," : "", r->stages.name[k], r->stages.seconds[k]);
     fprintf(f, " (%ld steps; kinematics of %ld cycle%s computed, the rest replayed)\n", r->steps,
             r->kin_cycles, r->kin_cycles == 1 ? "" : "s");
+    if (r->ode_messages)
+        fprintf(f, "  note: ODE's LCP solver reported %ld degenerate step%s (taken with its best "
+                   "solution)\n", r->ode_messages, r->ode_messages == 1 ? "" : "s");
 }
 
 int kc_write_cycles_csv(const kc_scene *sc, const kc_run_result *r, const char *file, char *err,

@@ -515,9 +515,11 @@ int kc_run(const kc_scene *sc, FILE *trace, kc_run_result *r, char *err, size_t 
         snprintf(err, errlen, "out of memory");
         return KC_ENOMEM;
     }
+    long msg0 = kc_world_message_count();
     st = run_lane(&s, 0, r->ode ? NULL : trace, ideal, &ln[0]);
     if (!st && r->ode)
         st = run_lane(&s, 1, trace, r->cycle, &ln[1]);
+    r->ode_messages = kc_world_message_count() - msg0;
     if (!st && !r->ode)
         memcpy(r->cycle, ideal, (size_t)nc * sizeof *ideal);
     const lane *shown = &ln[r->ode];

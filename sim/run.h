@@ -62,6 +62,7 @@ typedef struct {
     double lt_min, lt_max;            /* mm, drive range */
     kc_stages stages;                 /* path, anchor_design, kinematics, analytic, ode, trace */
     long steps;                       /* time steps of the engine that counts */
+    long ode_messages;                /* ODE solver messages during the run (LCP errors) */
     long steps_ideal;                 /* time steps of the analytic engine */
     long kin_cycles;                  /* cycles whose kinematics were computed (the engine
                                          that counts); the others replayed a computed one */

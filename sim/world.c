@@ -2,6 +2,7 @@
 #include "sim/world.h"
 
 #include <math.h>
+#include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -102,9 +103,27 @@ static void pipe_aabb(dGeomID g, dReal aabb[6])
         aabb[i] = i % 2 ? dInfinity : -dInfinity;
 }
 
+static long ode_messages; /* ODE's non-fatal messages (e.g. "LCP internal error") */
+
+/* ODE prints its messages (dMessage: the Dantzig solver's "LCP internal error, s <= 0" when
+ * it cannot pivot) to stderr by default; count them instead, for the run's report. */
+static void count_message(int num, const char *msg, va_list ap)
+{
+    (void)num;
+    (void)msg;
+    (void)ap;
+    ode_messages++;
+}
+
+long kc_world_message_count(void)
+{
+    return ode_messages;
+}
+
 static int ode_acquire(void)
 {
     if (ode_refs == 0) {
+        dSetMessageHandler(count_message);
         dGeomClass cls = {sizeof(double), pipe_collider, pipe_aabb, NULL, NULL};
         ode_inits++;
         if (!dInitODE2(0))

@@ -37,7 +37,7 @@
  *
  * ODE is initialised by the first kc_world_create and closed by the last kc_world_destroy
  * (reference counted; not thread-safe: create, step and destroy worlds from one thread).
- * Nothing else global is installed (no ODE message handlers). */
+ * Global: ODE's message handler is replaced by a counter (kc_world_message_count). */
 #ifndef KC_WORLD_H
 #define KC_WORLD_H
 
@@ -113,5 +113,10 @@ void kc_world_tip_state(const kc_world *w, int k, kc_tip_state *out);
 
 /* How many times ODE has been initialised in this process (dInitODE2 calls). */
 long kc_world_init_count(void);
+/* ODE's non-fatal messages in this process so far (ODE would print them; they are counted
+ * instead: dSetMessageHandler is installed with the first world). The Dantzig solver reports
+ * "LCP internal error" when a step's constraint problem is degenerate; the step is still
+ * taken with its best solution. */
+long kc_world_message_count(void);
 
 #endif

@@ -1,5 +1,6 @@
 # Every unit test is built twice: plain, and (KC_SANITIZE_TESTS) under ASan+UBSan.
-set(KC_TESTS test_kresling test_chain test_cycle test_scene test_world test_anchor test_run test_study)
+set(KC_TESTS test_kresling test_chain test_cycle test_scene test_world test_anchor test_run test_study
+             test_stress)
 
 foreach(t ${KC_TESTS})
   add_executable(${t} ${t}.c)
@@ -20,6 +21,17 @@ add_test(NAME cli COMMAND ${CMAKE_COMMAND} -E env CRAWL=$<TARGET_FILE:crawl>
 if(KC_SANITIZE_TESTS)
   add_test(NAME cli_san COMMAND ${CMAKE_COMMAND} -E env CRAWL=$<TARGET_FILE:crawl_san>
            bash ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+endif()
+
+# crawl sweep serially, with 2 OpenMP threads and under mpirun: byte-identical CSV files
+# (exit 77, shown as skipped, only when mpirun cannot start 2 processes on this machine).
+add_test(NAME sweep COMMAND ${CMAKE_COMMAND} -E env CRAWL=$<TARGET_FILE:crawl>
+         bash ${CMAKE_CURRENT_SOURCE_DIR}/test_sweep.sh WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(sweep PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+if(KC_SANITIZE_TESTS)
+  add_test(NAME sweep_san COMMAND ${CMAKE_COMMAND} -E env CRAWL=$<TARGET_FILE:crawl_san>
+           bash ${CMAKE_CURRENT_SOURCE_DIR}/test_sweep.sh WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  set_tests_properties(sweep_san PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
 
 # The README's scene-key table is generated from the schema: it must be current.

@@ -73,9 +73,9 @@ if [ -z "${mpi_skip:-}" ]; then
     check "mpirun -n 2: no temporary files left" is "$(ls "$T" | grep -c 'mpi2.csv.tmp')" 0
     OMP_NUM_THREADS=2 run mpi2 sweep "$PROTO" "${G[@]}" --csv -
     check "mpirun -n 2, 2 threads each, --csv -: the serial CSV on stdout" same "$T/serial.csv" "$T/out"
-    run mpi5 sweep "$PROTO" "${G[@]}" --csv "$T/mpi5.csv" # uneven shares: 5 5 5 5 4
-    check "mpirun -n 5 exits 0" is "$rc" 0
-    check "mpirun -n 5: the serial CSV" same "$T/serial.csv" "$T/mpi5.csv"
+    run mpi3 sweep "$PROTO" "${G[@]}" --csv "$T/mpi3.csv" # more ranks than cores
+    check "mpirun -n 3 exits 0" is "$rc" 0
+    check "mpirun -n 3: the serial CSV" same "$T/serial.csv" "$T/mpi3.csv"
     run serial sweep "$PROTO" --grid segments.0.lambda=0.8:0.8:1 --csv "$T/one.csv"
     run mpi2 sweep "$PROTO" --grid segments.0.lambda=0.8:0.8:1 --csv "$T/one_mpi.csv"
     check "one point on 2 ranks (rank 1 idle) exits 0" is "$rc" 0
@@ -93,27 +93,28 @@ if [ -z "${mpi_skip:-}" ]; then
     check "ode sweep under mpirun -n 2 exits 0" is "$rc" 0
     check "ode sweep under mpirun -n 2: the serial CSV" same "$T/ode_serial.csv" "$T/ode_mpi.csv"
 
-    # errors: the message once, the same status on every rank (each rank's status via bash)
-    ranks() { # ranks ARGS...: mpirun -n 2 crawl ARGS, each rank's exit status in $T/rcs
-        rm -f "$T/rcs"
-        "${MPIENV[@]}" timeout 60 mpirun --oversubscribe -n 2 bash -c \
-            '"$0" "$@"; s=$?; echo "$s" >"'"$T"'/rcs.$OMPI_COMM_WORLD_RANK"; exit "$s"' "$CRAWL" "$@" \
-            >"$T/out" 2>"$T/err"
-        rc=$?
-        cat "$T"/rcs.* 2>/dev/null | sort | uniq -c | awk '{ printf "%s x %s;", $1, $2 }' >"$T/rcs"
-        rm -f "$T"/rcs.*
-    }
-    ranks sweep tests/scenes/range_lambda.cfg "${G[@]}" --csv "$T/bad.csv"
+    # errors: the message once, and mpirun's exit status
+    run mpi2 sweep tests/scenes/range_lambda.cfg "${G[@]}" --csv "$T/bad.csv"
     check "bad scene under mpirun exits 2" is "$rc" 2
-    check "bad scene: both ranks exit 2" is "$(cat "$T/rcs")" "2 x 2;"
     check "bad scene: the message once" is "$(count "$T/err" 'segments.1.lambda: 1.5 is out of range')" 1
     check "bad scene: no CSV" [ ! -e "$T/bad.csv" ]
+    # each rank's own exit status (via bash; mpirun told not to abort the job at the first
+    # non-zero status, which costs it 1 s, so $rc is not crawl's here)
+    ranks() { # ranks ARGS...: mpirun -n 2 crawl ARGS; "COUNT x STATUS;"... in $T/rcs
+        rm -f "$T"/rcs.*
+        "${MPIENV[@]}" OMPI_MCA_orte_abort_on_non_zero_status=0 timeout 60 mpirun \
+            --oversubscribe -n 2 bash -c \
+            '"$0" "$@"; s=$?; echo "$s" >"'"$T"'/rcs.$OMPI_COMM_WORLD_RANK"; exit "$s"' \
+            "$CRAWL" "$@" >"$T/out" 2>"$T/err"
+        cat "$T"/rcs.* 2>/dev/null | sort | uniq -c | awk '{ printf "%s x %s;", $1, $2 }' >"$T/rcs"
+    }
+    ranks sweep tests/scenes/range_lambda.cfg "${G[@]}"
+    check "bad scene: both ranks exit 2" is "$(cat "$T/rcs")" "2 x 2;"
+    check "bad scene: one message" is "$(count "$T/err" 'crawl: ')" 1
     ranks sweep "$PROTO" --grid foo=1:2:3
-    check "bad grid key under mpirun exits 2" is "$rc" 2
     check "bad grid key: both ranks exit 2" is "$(cat "$T/rcs")" "2 x 2;"
     check "bad grid key: one message" is "$(count "$T/err" 'crawl: ')" 1
-    ranks sweep "$PROTO" "${G[@]}" --csv "$T/no/such/dir.csv"
-    check "unwritable CSV under mpirun exits 1" is "$rc" 1
+    ranks sweep "$PROTO" "${G[@]}" --csv "$T/no/such/dir.csv" # fails on rank 0 only
     check "unwritable CSV: both ranks exit 1" is "$(cat "$T/rcs")" "2 x 1;"
     check "unwritable CSV: the message once" is "$(count "$T/err" 'crawl: ')" 1
     ranks sweep "$PROTO" "${G[@]}" --csv "$T/ok.csv"
