@@ -33,6 +33,7 @@
  * with motion_i = -vel . t_i (t_1 = +x, t_2 = +theta); likewise along the normal. */
 #define MOTION_SIGN (-1.0)
 #define QS_INERTIA KC_WORLD_QS_INERTIA
+#define QS_DT_REF 1e-3 /* s: below this step the quasi-static inertia scale shrinks with dt */
 #define QS_ESCAPE_SPEED 10.0 /* mm/s: beyond the kinematic speeds, a quasi-static step is lost */
 
 typedef struct {
@@ -56,7 +57,8 @@ struct kc_world {
     double force_x, torque_x;  /* N, N m: external load for the next step */
     double theta;              /* rad, continuous rotation about +x */
     int bad_input;             /* an invalid set_tip/set_external since the last step */
-    dMass mass, mass_qs;       /* the robot's inertia; scaled by QS_INERTIA (quasi-static) */
+    dMass mass, mass_qs;       /* the robot's inertia; scaled by qs_scale (quasi-static) */
+    double qs_scale;           /* QS_INERTIA, smaller for steps below QS_DT_REF */
     double slip;               /* friction slip of this step's contacts, m/s per N */
     tip tips[];
 };
@@ -216,7 +218,6 @@ kc_world *kc_world_create(const kc_world_def *d, int *status)
         return NULL;
 
     w->def = *d;
-    kc_world_set_dt(w, d->dt);
 
     w->world = dWorldCreate();
     dWorldSetGravity(w->world, 0, 0, 0); /* gravity is a force on the body, see step */
@@ -230,7 +231,9 @@ kc_world *kc_world_create(const kc_world_def *d, int *status)
     dMassSetParameters(&m, d->mass * MM, 0, 0, 0, ia, ia, ia, 0, 0, 0);
     w->mass = m;
     w->mass_qs = m;
+    w->qs_scale = QS_INERTIA;
     dMassAdjust(&w->mass_qs, d->mass * MM * QS_INERTIA);
+    kc_world_set_dt(w, d->dt);
     w->body = dBodyCreate(w->world);
     dBodySetMass(w->body, &m);
     dBodySetFiniteRotationMode(w->body, 1); /* exact rotation per step, no (w h)^3 drift */
@@ -293,6 +296,13 @@ void kc_world_set_dt(kc_world *w, double dt)
     }
     double kp = w->def.foam_k / MM, kd = w->def.foam_c / MM; /* N/m, N s/m */
     w->def.dt = dt;
+    /* the restart from rest costs scale m v / dt: keep it at most QS_INERTIA m v / QS_DT_REF */
+    double scale = QS_INERTIA * fmin(1.0, dt / QS_DT_REF);
+    if (scale != w->qs_scale) {
+        w->qs_scale = scale;
+        w->mass_qs = w->mass;
+        dMassAdjust(&w->mass_qs, w->def.mass * MM * scale);
+    }
     w->soft_erp = dt * kp / (dt * kp + kd);
     w->soft_cfm = 1 / (dt * kp + kd);
 }
@@ -381,8 +391,8 @@ static int attempt(kc_world *w, int qs)
     /* quasi-static: inertia scaled down; the regularisation (world CFM, friction slip) is
      * scaled with it, so that the constraint problem keeps its conditioning */
     dBodySetMass(w->body, qs ? &w->mass_qs : &w->mass);
-    dWorldSetCFM(w->world, qs ? WORLD_CFM / QS_INERTIA : WORLD_CFM);
-    w->slip = qs ? FRICTION_SLIP / QS_INERTIA : FRICTION_SLIP;
+    dWorldSetCFM(w->world, qs ? WORLD_CFM / w->qs_scale : WORLD_CFM);
+    w->slip = qs ? FRICTION_SLIP / w->qs_scale : FRICTION_SLIP;
     for (int k = 0; k < d->n_tips; k++)
         tip_contact(w, &w->tips[k], R);
     double m = d->mass * MM; /* kg */
