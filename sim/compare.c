@@ -179,8 +179,9 @@ static void cycle_profile(const double *t, const double *x, int n, double t0, do
         out[j] = interp(t, x, n, t0 + T * j / KC_COMPARE_PHASES) - x0;
 }
 
-int kc_trace_profile(FILE *trace, int n_cycles, const kc_run_result *r,
-                     double profile[KC_COMPARE_PHASES + 1])
+/* The head trajectory of a trace written by kc_run (columns t_s and head_mm, found by name),
+ * with a first point at t = 0 where the head starts. */
+static int trace_head(FILE *trace, double **tp, double **xp, int *np)
 {
     char *line = NULL;
     size_t cap_line = 0;
@@ -205,44 +206,37 @@ int kc_trace_profile(FILE *trace, int n_cycles, const kc_run_result *r,
         int nf = split(line, field);
         if (nf <= ct || nf <= ch)
             continue;
-        if (n == cap) {
+        if (n + 1 >= cap) {
             cap = cap ? 2 * cap : 4096;
-            double *a = realloc(t, (size_t)(cap + 1) * sizeof *a);
+            double *a = realloc(t, (size_t)cap * sizeof *a);
             if (a)
                 t = a;
-            double *b = a ? realloc(x, (size_t)(cap + 1) * sizeof *b) : NULL;
+            double *b = a ? realloc(x, (size_t)cap * sizeof *b) : NULL;
             if (b)
                 x = b;
             if (!b) {
                 st = KC_ENOMEM;
                 break;
             }
-            if (n == 0) { /* the state before the first step: t = 0, the start position */
-                t[0] = 0.0;
-                x[0] = NAN;
-                n = 1;
-            }
         }
+        if (n == 0) /* the state before the first step: t = 0 (its position follows) */
+            t[n++] = 0.0;
         t[n] = strtod(field[ct], NULL);
         x[n++] = strtod(field[ch], NULL);
     }
     free(line);
     if (!st && n < 2)
         st = KC_EINVARIANT;
-    if (!st) {
-        x[0] = x[1]; /* the first step is short against a cycle; the head starts there */
-        memset(profile, 0, (KC_COMPARE_PHASES + 1) * sizeof *profile);
-        double start = 0.0, p[KC_COMPARE_PHASES + 1];
-        for (int k = 0; k < n_cycles; k++) {
-            cycle_profile(t, x, n, start, r->cycle[k].time, p);
-            for (int j = 0; j <= KC_COMPARE_PHASES; j++)
-                profile[j] += p[j] / n_cycles;
-            start += r->cycle[k].time;
-        }
+    if (st) {
+        free(t);
+        free(x);
+        return st;
     }
-    free(t);
-    free(x);
-    return st;
+    x[0] = x[1]; /* the first step is short against a cycle */
+    *tp = t;
+    *xp = x;
+    *np = n;
+    return KC_OK;
 }
 
 /* The period of the head motion: the lag (between lo and hi, s) of the largest normalised
@@ -321,9 +315,18 @@ int kc_compare(const kc_scene *sc0, const kc_measured *m, double period, kc_comp
     FILE *trace = tmpfile();
     int st = trace ? kc_run(sc, trace, &c->run, err, n) : KC_ENOMEM;
     if (!st)
-        st = kc_trace_profile(trace, c->run.n_cycles, &c->run, c->sim_profile);
+        st = trace_head(trace, &c->sim_t, &c->sim_head, &c->sim_n);
     if (trace)
         fclose(trace);
+    if (!st) { /* the mean simulated cycle */
+        double start = 0.0, q[KC_COMPARE_PHASES + 1];
+        for (int k = 0; k < c->run.n_cycles; k++) {
+            cycle_profile(c->sim_t, c->sim_head, c->sim_n, start, c->run.cycle[k].time, q);
+            for (int j = 0; j <= KC_COMPARE_PHASES; j++)
+                c->sim_profile[j] += q[j] / c->run.n_cycles;
+            start += c->run.cycle[k].time;
+        }
+    }
     free(sc);
     if (st) {
         if (!err[0])
@@ -380,6 +383,9 @@ int kc_compare(const kc_scene *sc0, const kc_measured *m, double period, kc_comp
 void kc_comparison_free(kc_comparison *c)
 {
     free(c->gait);
+    free(c->sim_t);
+    free(c->sim_head);
+    c->sim_t = c->sim_head = NULL;
     kc_run_free(&c->run);
     c->gait = NULL;
 }

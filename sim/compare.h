@@ -45,6 +45,8 @@ typedef struct {
     double sim_gait, sim_speed, sim_cycle_time; /* mm, mm/s, s */
     double trajectory_rms;       /* mm, RMS over cycles and phases of measured - simulated */
     kc_run_result run;           /* the simulation (n_cycles cycles) */
+    int sim_n;                   /* the simulated head trajectory from its start: */
+    double *sim_t, *sim_head;    /* s, mm (sim_n points) */
 } kc_comparison;
 
 /* Simulate the scene for as many cycles as were measured (at least 1) and compare. period: s,
@@ -52,10 +54,5 @@ typedef struct {
 int kc_compare(const kc_scene *sc, const kc_measured *m, double period, kc_comparison *c,
                char *err, size_t n);
 void kc_comparison_free(kc_comparison *c);
-
-/* The simulated head profile of a run's traced cycles: mean head advance at phase j/P of
- * each cycle (P = KC_COMPARE_PHASES). trace: the CSV written by kc_run. */
-int kc_trace_profile(FILE *trace, int n_cycles, const kc_run_result *r,
-                     double profile[KC_COMPARE_PHASES + 1]);
 
 #endif

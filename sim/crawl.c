@@ -53,6 +53,7 @@ static void usage(FILE *f)
           "      slip; failed points keep their error. Parallel (OpenMP) with analytic.\n"
           "      --plot (one or two grids) maps the gait over the keys (fig. 6d).\n"
           "  crawl compare SCENE --measured FILE.csv [--period S] [--set KEY=VALUE]... [--json]\n"
+          "                [--plot FILE.png|FILE.svg]\n"
           "      A measured head position against time (CSV: t_s, head_mm[, tail_mm]) split\n"
           "      into cycles beside the simulation: gait, speed, cycle time, per-cycle gaits\n"
           "      and the RMS trajectory error.\n"
@@ -493,7 +494,7 @@ static json_t *sim_meas(double sim, double meas)
 static int cmd_compare(int argc, char **argv)
 {
     cmd_args a;
-    if (parse_args("compare", "--json --set --measured --period", argc, argv, &a)) {
+    if (parse_args("compare", "--json --set --measured --period --plot", argc, argv, &a)) {
         usage(stderr);
         return EXIT_USAGE;
     }
@@ -504,8 +505,12 @@ static int cmd_compare(int argc, char **argv)
         fprintf(stderr, "crawl compare: --measured FILE.csv is required\n");
         return EXIT_USAGE;
     }
-    static kc_scene sc;
     char err[1024];
+    if (a.plot && kc_plot_check(a.plot, err, sizeof err)) {
+        fprintf(stderr, "crawl: --plot %s\n", err);
+        return EXIT_USAGE;
+    }
+    static kc_scene sc;
     if (kc_scene_load(&sc, a.scene, a.sets, a.n_sets, err, sizeof err) != KC_OK) {
         fprintf(stderr, "crawl: %s\n", err);
         return EXIT_USAGE;
@@ -524,7 +529,30 @@ static int cmd_compare(int argc, char **argv)
         return st == KC_ESCENE ? EXIT_USAGE : EXIT_SOLVER;
     }
     double dur = m.t[m.n - 1] - m.t[0];
-    if (a.json) {
+    int rc = EXIT_OK;
+    if (a.plot) { /* both from a cycle start: the measured record shifted by its offset */
+        double t0 = m.t[0] + c.offset, *tm = malloc((size_t)m.n * sizeof *tm),
+               *xm = malloc((size_t)m.n * sizeof *xm), x0 = NAN, *xs = malloc((size_t)c.sim_n * sizeof *xs);
+        for (int k = 0; tm && xm && k < m.n; k++) {
+            if (isnan(x0) && m.t[k] >= t0)
+                x0 = m.head[k];
+            tm[k] = m.t[k] - t0;
+        }
+        for (int k = 0; tm && xm && k < m.n; k++)
+            xm[k] = tm[k] < 0 ? NAN : m.head[k] - x0;
+        for (int k = 0; xs && k < c.sim_n; k++)
+            xs[k] = c.sim_head[k] - c.sim_head[0];
+        if (!tm || !xm || !xs ||
+            kc_plot_compare(a.plot, c.sim_t, xs, c.sim_n, tm, xm, m.n, err, sizeof err)) {
+            fprintf(stderr, "crawl: %s\n", tm && xm && xs ? err : "out of memory");
+            rc = EXIT_SOLVER;
+        }
+        free(tm);
+        free(xm);
+        free(xs);
+    }
+    if (rc) {
+    } else if (a.json) {
         json_t *doc = json_pack("{s:s, s:s, s:i, s:o}", "scene", sc.file, "measured_file",
                                 a.measured, "samples", m.n, "duration", kc_json_num(dur));
         json_object_set_new(doc, "period", kc_json_num(c.period));
@@ -573,7 +601,7 @@ static int cmd_compare(int argc, char **argv)
     }
     kc_measured_free(&m);
     kc_comparison_free(&c);
-    return EXIT_OK;
+    return rc;
 }
 
 static int cmd_fit(int argc, char **argv)

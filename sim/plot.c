@@ -18,6 +18,11 @@
 /* PLplot and its cairo driver load fontconfig and libltdl, which keep allocations until exit;
  * the sanitizer build of the tests would report them as leaks of ours. */
 #if defined(__SANITIZE_ADDRESS__)
+const char *__lsan_default_options(void);
+const char *__lsan_default_options(void)
+{
+    return "print_suppressions=0";
+}
 const char *__lsan_default_suppressions(void);
 const char *__lsan_default_suppressions(void)
 {
@@ -33,11 +38,11 @@ enum {
     C_LIGHTBLUE, C_PH1, C_PH2, C_PH3, C_PH4, C_WHITE, C_DARK, C_MASK, C_FAIL, C_YELLOW, C_NCOL
 };
 static const PLINT pal_r[C_NCOL] = {255, 0,   31,  255, 44,  214, 148, 127, 215, 23,
-                                    158, 199, 253, 189, 218, 255, 70,  232, 120, 255};
+                                    158, 199, 250, 189, 170, 255, 70,  232, 120, 255};
 static const PLINT pal_g[C_NCOL] = {255, 0,   119, 127, 160, 39,  103, 127, 215, 190,
-                                    202, 233, 208, 215, 195, 255, 70,  232, 120, 230};
+                                    202, 233, 150, 215, 130, 255, 70,  232, 120, 230};
 static const PLINT pal_b[C_NCOL] = {255, 0,   180, 14,  44,  40,  189, 127, 215, 207,
-                                    225, 192, 162, 238, 232, 255, 70,  232, 120, 60};
+                                    225, 192, 50,  238, 220, 255, 70,  232, 120, 60};
 
 /* cmap1: a dark-to-light sequential map (dark = low values, as in the paper's figure 3b). */
 static void cmap1_sequential(void)
@@ -48,6 +53,12 @@ static void cmap1_sequential(void)
     static const PLFLT b[] = {0.25, 0.53, 0.55, 0.30, 0.15};
     plscmap1n(256);
     plscmap1l(1, 5, pos, r, g, b, NULL);
+}
+
+/* Character height, relative to the plots' base size (0.8 of PLplot's default). */
+static void text_size(double scale)
+{
+    plschr(0.0, 0.8 * scale);
 }
 
 /* ---------------------------------------------------------------- session */
@@ -193,11 +204,6 @@ static int plot_end(char *err, size_t n)
 
 /* ---------------------------------------------------------------- drawing helpers */
 
-/* Character height, relative to the plots' base size (0.8 of PLplot's default). */
-static void text_size(double scale)
-{
-    plschr(0.0, 0.8 * scale);
-}
 
 /* Text for PLplot: '#' starts an escape sequence, so a literal one is doubled. */
 static void escape(char *out, size_t n, const char *in)
@@ -294,58 +300,103 @@ static int clip_halfplane(double x0, double x1, double y0, double y1, double a, 
     return m;
 }
 
+/* Legends, drawn here rather than with pllegend (whose text widths do not match the cairo
+ * fonts): entries in columns inside a framed box given in normalised page coordinates. */
+enum { LG_LINE = 1, LG_BOX = 2, LG_SYMBOL = 4 };
 typedef struct {
     int n;
-    PLINT opt[12], text_col[12], box_col[12], box_pat[12], line_col[12], line_sty[12];
-    PLFLT box_scale[12], box_lw[12], line_w[12], sym_scale[12];
-    PLINT sym_col[12], sym_num[12];
-    const char *text[12], *sym[12];
+    struct {
+        int kind;
+        const char *text;
+        PLINT col, bg, style, pattern; /* bg: box background under a hatch pattern, or -1 */
+        PLFLT width;
+    } e[12];
 } legend;
 
-static void legend_add(legend *L, PLINT opt, const char *text, PLINT col, PLINT style, PLFLT width,
-                       PLINT pattern, const char *symbol)
+static void legend_add(legend *L, int kind, const char *text, PLINT col, PLINT style, PLFLT width)
 {
     if (L->n == 12)
         return;
     int k = L->n++;
-    L->opt[k] = opt;
-    L->text[k] = text;
-    L->text_col[k] = C_FG;
-    L->box_col[k] = col;
-    L->box_pat[k] = pattern;
-    L->box_scale[k] = 0.8;
-    L->box_lw[k] = 1.0;
-    L->line_col[k] = col;
-    L->line_sty[k] = style;
-    L->line_w[k] = width;
-    L->sym_col[k] = col;
-    L->sym_scale[k] = 1.0;
-    L->sym_num[k] = 1;
-    L->sym[k] = symbol ? symbol : "";
+    L->e[k].kind = kind;
+    L->e[k].text = text;
+    L->e[k].col = col;
+    L->e[k].bg = -1;
+    L->e[k].style = style;
+    L->e[k].pattern = 0;
+    L->e[k].width = width;
 }
 
-static void legend_draw(const legend *L, PLINT position, double x, double y, double text_scale,
-                        int columns)
+/* A box entry hatched with pattern (plpsty) in col over the background bg. */
+static void legend_add_hatch(legend *L, const char *text, PLINT col, PLINT bg, PLINT pattern)
 {
-    PLFLT w, h;
-    int rows = columns > 1 ? (L->n + columns - 1) / columns : 0;
-    pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, position, x, y, 0.05,
-             C_BG, C_FG, 1, rows, columns > 1 ? columns : 0, L->n, L->opt, 1.0, text_scale, 2.0,
-             0.0, L->text_col, L->text, L->box_col, L->box_pat, L->box_scale, L->box_lw,
-             L->line_col, L->line_sty, L->line_w, L->sym_col, L->sym_scale, L->sym_num, L->sym);
+    legend_add(L, LG_BOX, text, col, 1, 1.0);
+    L->e[L->n - 1].bg = bg;
+    L->e[L->n - 1].pattern = pattern;
 }
 
-/* Text with a dark halo, readable on light and dark backgrounds; dx, dy: one halo offset in
- * world units. */
-static void halo_text(double x, double y, double just, const char *t, double dx, double dy)
+/* Height (normalised page units) of a legend of `rows` rows. */
+static double legend_height(int rows)
 {
-    static const double o[8][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1},
-                                   {0.7, 0.7}, {-0.7, 0.7}, {0.7, -0.7}, {-0.7, -0.7}};
+    return 0.012 + 0.042 * rows;
+}
+
+/* The legend in `columns` columns (filled column by column) with its top-left corner at
+ * (x0, y1) and width x1 - x0, in normalised page coordinates. */
+static void legend_box(const legend *L, double x0, double x1, double y1, int columns)
+{
+    if (L->n == 0)
+        return;
+    int rows = (L->n + columns - 1) / columns;
+    double y0 = y1 - legend_height(rows);
+    plvpor(x0, x1, y0, y1);
+    plwind(0.0, 1.0, -0.15, rows + 0.15);
+    plcol0(C_BG);
+    box_fill(0.0, 1.0, -0.15, rows + 0.15);
     plcol0(C_FG);
-    for (int k = 0; k < 8; k++)
-        plptex(x + o[k][0] * dx, y + o[k][1] * dy, 1.0, 0.0, just, t);
-    plcol0(C_WHITE);
-    plptex(x, y, 1.0, 0.0, just, t);
+    plwidth(1.0);
+    pllsty(1);
+    plbox("bc", 0.0, 0, "bc", 0.0, 0);
+    double cw = 1.0 / columns, sw = 0.14 * cw, m = 0.03 * cw;
+    text_size(0.72);
+    for (int k = 0; k < L->n; k++) {
+        int c = k / rows, r = k % rows;
+        double xa = c * cw + m, xb = xa + sw, y = rows - r - 0.5;
+        PLINT kind = L->e[k].kind;
+        if (kind & LG_BOX) {
+            if (L->e[k].bg >= 0) {
+                plcol0(L->e[k].bg);
+                box_fill(xa, xb, y - 0.3, y + 0.3);
+            }
+            plcol0(L->e[k].col);
+            plpsty(L->e[k].pattern);
+            box_fill(xa, xb, y - 0.3, y + 0.3);
+            plpsty(0);
+            plcol0(C_FG);
+            pllsty(1);
+            plwidth(0.5);
+            PLFLT fx[5] = {xa, xb, xb, xa, xa}, fy[5] = {y - 0.3, y - 0.3, y + 0.3, y + 0.3, y - 0.3};
+            plline(5, fx, fy);
+        }
+        if (kind & LG_LINE) {
+            plcol0(L->e[k].col);
+            pllsty(L->e[k].style);
+            plwidth(L->e[k].width);
+            pljoin(xa, y, xb, y);
+            pllsty(1);
+        }
+        if (kind & LG_SYMBOL) {
+            PLFLT sx = 0.5 * (xa + xb), sy = y;
+            plcol0(L->e[k].col);
+            plssym(0.0, 0.7);
+            plpoin(1, &sx, &sy, 17);
+            plssym(0.0, 1.0);
+        }
+        plwidth(1.0);
+        plcol0(C_FG);
+        plptex(xb + m, y, 1.0, 0.0, 0.0, L->e[k].text);
+    }
+    text_size(1.0);
 }
 
 /* ---------------------------------------------------------------- crawl path (3b, 5c) */
@@ -412,17 +463,24 @@ static void draw_path(const kc_report *r, const kc_path *p, int I, int seg, PLIN
 }
 
 static void landscape_panel(const kc_report *r, const kc_landscape *g, double **v, double vmin,
-                            double vmax, double vp[4])
+                            double vmax, const double vp[4])
 {
     const kc_segment *sII = &g->c->seg[g->II];
     int I = g->I;
+    /* the window shows a margin around the grid so that points on its edges stay visible */
+    double px = 0.025 * (g->lt1 - g->lt0), py = 0.03 * (g->l1 - g->l0);
+    double wx0 = g->lt0 - px, wx1 = g->lt1 + px, wy0 = g->l0 - py, wy1 = g->l1 + py;
     plvpor(vp[0], vp[1], vp[2], vp[3]);
-    plwind(g->lt0, g->lt1, g->l0, g->l1);
+    plwind(wx0, wx1, wy0, wy1);
+    plcol0(C_MASK);
+    box_fill(wx0, wx1, wy0, wy1);
     enum { NS = 24 };
     PLFLT clev[NS + 1];
     for (int k = 0; k <= NS; k++)
         clev[k] = vmin + (vmax - vmin) * k / NS;
     cmap1_sequential();
+    /* shades and contours as one raster image (as SVG polygons they take megabytes) */
+    pl_cmd(PLESC_START_RASTERIZE, NULL);
     plshades((PLFLT_MATRIX)v, g->n_lt, g->n_l, NULL, g->lt0, g->lt1, g->l0, g->l1, clev, NS + 1,
              0.0, 0, 0.0, plfill, 1, NULL, NULL);
     /* contour lines every 2 shades */
@@ -442,88 +500,85 @@ static void landscape_panel(const kc_report *r, const kc_landscape *g, double **
         for (int k = 0; k < NS / 2; k++)
             cl[k] = clev[2 * k + 1];
         plcol0(C_DARK);
-        plwidth(0.5);
+        plwidth(1.0); /* thinner lines break up in the raster */
+        pllsty(1);
         plcont((PLFLT_MATRIX)v, g->n_lt, g->n_l, 1, g->n_lt, 1, g->n_l, cl, NS / 2, pltr1, &cg);
     }
+    pl_cmd(PLESC_END_RASTERIZE, NULL);
     free(xg);
     free(yg);
     /* mask where segment II would lie beyond its stops: l_I > l_t - lo_II, l_I < l_t - hi_II */
-    PLFLT px[6], py[6];
+    PLFLT mx[6], my[6];
     plcol0(C_MASK);
-    int m = clip_halfplane(g->lt0, g->lt1, g->l0, g->l1, -1.0, 1.0, sII->lo, px, py);
+    int m = clip_halfplane(wx0, wx1, wy0, wy1, -1.0, 1.0, sII->lo, mx, my);
     if (m >= 3)
-        plfill(m, px, py);
-    m = clip_halfplane(g->lt0, g->lt1, g->l0, g->l1, 1.0, -1.0, -sII->hi, px, py);
+        plfill(m, mx, my);
+    m = clip_halfplane(wx0, wx1, wy0, wy1, 1.0, -1.0, -sII->hi, mx, my);
     if (m >= 3)
-        plfill(m, px, py);
+        plfill(m, mx, my);
     plcol0(C_GREY);
     plwidth(1.0);
-    pljoin(g->lt0, g->lt0 - sII->lo, g->lt1, g->lt1 - sII->lo);
-    pljoin(g->lt0, g->lt0 - sII->hi, g->lt1, g->lt1 - sII->hi);
-    /* paths, jumps, points */
-    draw_path(r, r->path[1], I, -1, C_CYAN, 1, 2.5);
-    draw_path(r, r->path[0], I, -1, C_ORANGE, 1, 2.5);
+    pljoin(wx0, wx0 - sII->lo, wx1, wx1 - sII->lo);
+    pljoin(wx0, wx0 - sII->hi, wx1, wx1 - sII->hi);
+    /* paths (the compress path wider underneath: the two share the states d..e), jumps */
+    draw_path(r, r->path[1], I, -1, C_CYAN, 1, 4.5);
+    draw_path(r, r->path[0], I, -1, C_ORANGE, 1, 2.0);
+    /* cycle points, each with its name in a white badge above-left of it (right of it at the
+     * left edge, below it at the top) */
     const kc_cycle *cy = r->cycle;
-    double dx = (g->lt1 - g->lt0) * 0.012, dy = (g->l1 - g->l0) * 0.02;
+    double dx = (wx1 - wx0) * 0.022, dy = (wy1 - wy0) * 0.04;
     for (int k = 0; k < KC_N_POINTS; k++) {
         const kc_cycle_point *p = &cy->pt[k];
         if (!p->present)
             continue;
-        PLFLT x = p->lt, y = p->l[I];
-        plcol0(C_WHITE);
-        plssym(0.0, 1.3);
-        plpoin(1, &x, &y, 17); /* filled circle */
+        PLFLT x = p->lt, y = p->l[I], bx = x - dx, by = y + dy;
+        if (bx - dx < wx0)
+            bx = x + dx;
+        if (by + dy > wy1)
+            by = y - dy;
         plcol0(C_FG);
-        plssym(0.0, 0.8);
+        plwidth(1.0);
+        pljoin(x, y, bx, by);
+        int wide = strlen(kc_point_names[k]) > 1;
+        plssym(0.0, wide ? 3.3 : 2.6);
+        plpoin(1, &bx, &by, 17);
+        plcol0(C_WHITE);
+        plssym(0.0, wide ? 2.9 : 2.2);
+        plpoin(1, &bx, &by, 17);
+        plcol0(C_WHITE);
+        plssym(0.0, 1.2);
+        plpoin(1, &x, &y, 17);
+        plcol0(C_FG);
+        plssym(0.0, 0.7);
         plpoin(1, &x, &y, 17);
         plssym(0.0, 1.0);
-        /* labels beside the point, inside the window */
-        double lx = x - dx, ly = y + dy, just = 1.0;
-        if (lx - dx * 2 < g->lt0) {
-            lx = x + dx;
-            just = 0.0;
-        }
-        if (ly + dy * 1.5 > g->l1)
-            ly = y - 2.2 * dy;
-        if (ly - dy < g->l0)
-            ly = y + dy;
-        plcol0(C_WHITE);
-        text_size(1.15);
-        plptex(lx, ly, 1.0, 0.0, just, kc_point_names[k]);
+        text_size(0.9);
+        plptex(bx, by, 1.0, 0.0, 0.5, kc_point_names[k]);
         text_size(1.0);
     }
     axes("total length l#dt#u (mm)", "length of segment I, l#dI#u (mm)",
-         "energy landscape E#dt#u(l#dt#u, l#dI#u) and equilibrium paths (fig. 3b)");
-    /* the masked region's meaning */
-    plcol0(C_DARK);
-    text_size(0.8);
-    double tx = g->lt0 + 0.05 * (g->lt1 - g->lt0), ty = tx - sII->lo + 0.22 * (g->l1 - g->l0);
-    if (ty < g->l1)
-        plptex(tx, ty, 1.0, 1.0, 0.0, "infeasible: segment II beyond its stops");
-    text_size(1.0);
-    legend L = {0};
-    legend_add(&L, PL_LEGEND_LINE, "stretch path", C_ORANGE, 1, 2.5, 0, NULL);
-    legend_add(&L, PL_LEGEND_LINE, "compress path", C_CYAN, 1, 2.5, 0, NULL);
-    legend_add(&L, PL_LEGEND_LINE, "jump (dashed)", C_GREY, 2, 1.5, 0, NULL);
-    legend_add(&L, PL_LEGEND_SYMBOL, "cycle points a..g", C_FG, 1, 1.0, 0, "#(0850)");
-    legend_draw(&L, PL_POSITION_TOP | PL_POSITION_LEFT | PL_POSITION_INSIDE | PL_POSITION_VIEWPORT,
-                0.02, 0.02, 0.8);
+         "E#dt#u(l#dt#u, l#dI#u) and the equilibrium paths (fig. 3b)");
     /* colour bar: log10 of the energy */
-    PLINT nval = NS + 1, lab_opt = PL_COLORBAR_LABEL_RIGHT;
-    const char *labels[] = {"E#dt#u (N mm)"}, *axis_opts[] = {"bcvtml"};
+    PLINT nval = NS + 1, lab_opt = PL_COLORBAR_LABEL_RIGHT, sub_ticks = 0;
+    const char *labels[] = {"total energy E#dt#u (N mm), log scale"}, *axis_opts[] = {"bcvtml"};
     PLFLT ticks = 1.0, cw, ch;
-    PLINT sub_ticks = 0;
     const PLFLT *vals[] = {clev};
     plcol0(C_FG);
-    text_size(0.85);
+    text_size(0.9);
     plcolorbar(&cw, &ch, PL_COLORBAR_SHADE | PL_COLORBAR_LABEL_RIGHT,
-               PL_POSITION_RIGHT | PL_POSITION_OUTSIDE | PL_POSITION_VIEWPORT, 0.015, 0.0, 0.025,
+               PL_POSITION_RIGHT | PL_POSITION_OUTSIDE | PL_POSITION_VIEWPORT, 0.015, 0.0, 0.03,
                1.0, C_BG, C_FG, 1, 0.0, 0.0, 0, 0.0, 1, &lab_opt, labels, 1, axis_opts, &ticks,
                &sub_ticks, &nval, (PLFLT_MATRIX)vals);
     text_size(1.0);
+    legend L = {0};
+    legend_add(&L, LG_LINE, "stretch path", C_ORANGE, 1, 2.0);
+    legend_add(&L, LG_LINE, "compress path", C_CYAN, 1, 4.5);
+    legend_add(&L, LG_LINE, "jump (dashed)", C_GREY, 2, 1.5);
+    legend_add(&L, LG_BOX, "infeasible: II beyond its stops", C_MASK, 1, 1.0);
+    legend_box(&L, vp[0], fmin(vp[1] + 0.07, 0.995), vp[2] - 0.09, 2);
 }
 
-static void anchor_panel(const kc_report *r, double vp[4])
+static void anchor_panel(const kc_report *r, const double vp[4])
 {
     const kc_cycle *cy = r->cycle;
     int segs[2] = {cy->seg_I, cy->seg_II};
@@ -549,14 +604,14 @@ static void anchor_panel(const kc_report *r, double vp[4])
     }
     pad_range(&lo, &hi, 0.05);
     const kc_path *p0 = r->path[0];
-    double x0 = p0->lt_start, x1 = p0->lt_end;
-    if (x0 > x1) {
-        double t = x0;
-        x0 = x1;
-        x1 = t;
-    }
+    double x0 = fmin(p0->lt_start, p0->lt_end), x1 = fmax(p0->lt_start, p0->lt_end);
+    double px = 0.02 * (x1 - x0);
+    x0 -= px;
+    x1 += px;
     plvpor(vp[0], vp[1], vp[2], vp[3]);
     plwind(x0, x1, lo, hi);
+    legend L = {0};
+    static char pipe_text[96];
     if (isfinite(rp)) {
         plcol0(C_PH1);
         box_fill(x0, x1, rp, hi);
@@ -564,35 +619,29 @@ static void anchor_panel(const kc_report *r, double vp[4])
         plwidth(2.0);
         pljoin(x0, rp, x1, rp);
         plwidth(1.0);
-        char t[96];
-        snprintf(t, sizeof t, "pipe radius R#dp#u = %.4g mm", rp);
-        text_size(0.85);
-        plptex(x1 - 0.02 * (x1 - x0), rp + 0.015 * (hi - lo), 1.0, 0.0, 1.0, t);
-        plcol0(C_GREEN);
-        plptex(x1 - 0.02 * (x1 - x0), hi - 0.05 * (hi - lo), 1.0, 0.0, 1.0,
-               "R#da#u > R#dp#u: the foam grips the wall");
-        text_size(1.0);
     }
     static const char *names[2][2] = {
-        {"segment I anchors, stretch", "segment I anchors, compress"},
-        {"segment II anchors, stretch", "segment II anchors, compress"}};
-    legend L = {0};
+        {"R#da#u of I, stretch path", "R#da#u of I, compress path"},
+        {"R#da#u of II, stretch path", "R#da#u of II, compress path"}};
     for (int j = 0; j < 2; j++) {
         int i = segs[j];
         if (r->anc[i].count <= 0)
             continue;
         PLINT col = j == 0 ? C_BLUE : C_RED;
-        draw_path(r, r->path[0], cy->seg_I, i, col, 1, 2.2);
-        draw_path(r, r->path[1], cy->seg_I, i, col, 3, 2.2);
-        legend_add(&L, PL_LEGEND_LINE, names[j][0], col, 1, 2.2, 0, NULL);
-        legend_add(&L, PL_LEGEND_LINE, names[j][1], col, 3, 2.2, 0, NULL);
+        draw_path(r, r->path[1], cy->seg_I, i, col, 3, 3.5);
+        draw_path(r, r->path[0], cy->seg_I, i, col, 1, 1.8);
+        legend_add(&L, LG_LINE, names[j][0], col, 1, 1.8);
+        legend_add(&L, LG_LINE, names[j][1], col, 3, 3.5);
     }
-    legend_add(&L, PL_LEGEND_LINE, "jump", C_GREY, 2, 1.5, 0, NULL);
+    if (isfinite(rp)) {
+        snprintf(pipe_text, sizeof pipe_text, "pipe radius R#dp#u = %.4g mm", rp);
+        legend_add(&L, LG_LINE, pipe_text, C_FG, 1, 2.0);
+        legend_add(&L, LG_BOX, "R#da#u > R#dp#u: grips the pipe", C_PH1, 1, 1.0);
+    }
+    legend_add(&L, LG_LINE, "jump (dashed)", C_GREY, 2, 1.5);
     axes("total length l#dt#u (mm)", "anchor radius R#da#u (mm)",
          "anchor radius along the paths (fig. 5c)");
-    legend_draw(&L, PL_POSITION_BOTTOM | PL_POSITION_LEFT | PL_POSITION_INSIDE |
-                        PL_POSITION_VIEWPORT,
-                0.02, 0.02, 0.8);
+    legend_box(&L, vp[0] - 0.03, vp[1], vp[2] - 0.09, 2);
 }
 
 int kc_plot_path(const kc_report *r, const kc_chain *c, const char *file, char *err, size_t n)
@@ -665,7 +714,7 @@ int kc_plot_path(const kc_report *r, const kc_chain *c, const char *file, char *
     int anchors = 0;
     for (int i = 0; r->anc && i < 2; i++)
         anchors |= r->anc[i].count > 0;
-    int st = plot_begin(file, anchors ? 1600 : 900, 680, err, n);
+    int st = plot_begin(file, anchors ? 1600 : 900, 800, err, n);
     if (st) {
         grid_free(v);
         return st;
@@ -674,10 +723,10 @@ int kc_plot_path(const kc_report *r, const kc_chain *c, const char *file, char *
     escape(esc, sizeof esc, r->scene->file);
     snprintf(title, sizeof title, "crawl path: %s", esc);
     page_title(title);
-    double vp1[4] = {0.065, anchors ? 0.44 : 0.80, 0.11, 0.87};
+    const double vp1[4] = {anchors ? 0.055 : 0.10, anchors ? 0.41 : 0.74, 0.30, 0.89};
     landscape_panel(r, &g, v, vmin, vmax, vp1);
     if (anchors) {
-        double vp2[4] = {0.585, 0.975, 0.11, 0.87};
+        const double vp2[4] = {0.585, 0.975, 0.30, 0.89};
         anchor_panel(r, vp2);
     }
     grid_free(v);
@@ -809,7 +858,8 @@ int kc_plot_run(const kc_scene *sc, const kc_run_result *r, FILE *trace, const c
         trace_free(&d);
         return st;
     }
-    double t0 = d.t[0], t1 = d.t[d.n - 1], lo = INFINITY, hi = -INFINITY;
+    /* the first row is the end of the first step: the run starts at t = 0 */
+    double t0 = fmin(0.0, d.t[0]), t1 = d.t[d.n - 1], lo = INFINITY, hi = -INFINITY;
     for (long k = 0; k < d.n; k++) {
         if (isfinite(d.tail[k]))
             lo = fmin(lo, d.tail[k]), hi = fmax(hi, d.tail[k]);
@@ -829,13 +879,13 @@ int kc_plot_run(const kc_scene *sc, const kc_run_result *r, FILE *trace, const c
              esc, r->ode ? "ode" : "analytic", r->n_cycles, r->n_cycles == 1 ? "" : "s",
              r->gait_mean);
     page_title(title);
-    double vx0 = 0.07, vx1 = 0.80;
+    double vx0 = 0.07, vx1 = 0.785;
     plvpor(vx0, vx1, 0.12, 0.88);
     plwind(t0, t1, lo, hi);
     /* phases: a band from a row's time to the next phase change; the snaps (phases II, IV)
-     * are drawn at least 2 pixels wide */
+     * are drawn at least 3 pixels wide */
     static const PLINT ph_col[4] = {C_PH1, C_PH2, C_PH3, C_PH4};
-    double minw = 2.0 * (t1 - t0) / ((vx1 - vx0) * 1500.0);
+    double minw = 3.0 * (t1 - t0) / ((vx1 - vx0) * 1500.0);
     long s = 0;
     for (long k = 1; k <= d.n; k++) {
         if (k < d.n && d.phase[k] == d.phase[s])
@@ -873,15 +923,13 @@ int kc_plot_run(const kc_scene *sc, const kc_run_result *r, FILE *trace, const c
     axes("time t (s)", "position along the pipe (mm)",
          "head and tail position, phases of the actuation cycle shaded (fig. 6b)");
     legend L = {0};
-    legend_add(&L, PL_LEGEND_LINE, "head", C_BLUE, 1, 2.0, 0, NULL);
-    legend_add(&L, PL_LEGEND_LINE, "tail", C_RED, 1, 2.0, 0, NULL);
-    legend_add(&L, PL_LEGEND_COLOR_BOX, "I stretch", C_PH1, 1, 1.0, 0, NULL);
-    legend_add(&L, PL_LEGEND_COLOR_BOX, "II stretch jump", C_PH2, 1, 1.0, 0, NULL);
-    legend_add(&L, PL_LEGEND_COLOR_BOX, "III compress", C_PH3, 1, 1.0, 0, NULL);
-    legend_add(&L, PL_LEGEND_COLOR_BOX, "IV compress jump", C_PH4, 1, 1.0, 0, NULL);
-    legend_draw(&L, PL_POSITION_RIGHT | PL_POSITION_TOP | PL_POSITION_OUTSIDE |
-                        PL_POSITION_VIEWPORT,
-                0.015, 0.0, 0.85);
+    legend_add(&L, LG_LINE, "head", C_BLUE, 1, 2.0);
+    legend_add(&L, LG_LINE, "tail", C_RED, 1, 2.0);
+    legend_add(&L, LG_BOX, "phase I: stretch", C_PH1, 1, 1.0);
+    legend_add(&L, LG_BOX, "phase II: stretch jump", C_PH2, 1, 1.0);
+    legend_add(&L, LG_BOX, "phase III: compress", C_PH3, 1, 1.0);
+    legend_add(&L, LG_BOX, "phase IV: compress jump", C_PH4, 1, 1.0);
+    legend_box(&L, vx1 + 0.012, 0.995, 0.88, 1);
     trace_free(&d);
     return plot_end(err, n);
 }
@@ -899,7 +947,9 @@ static int sweep_category(const kc_sweep_row *w, double val)
     return 0;
 }
 
-static const PLINT cat_pattern[KC_CYCLE_N_CLASSES + 1] = {0, 3, 4, 5, 8, 0};
+/* hatching (plpsty) per class: no_jump horizontal, multiple_jumps diagonal, degenerate
+ * vertical, irregular crossed */
+static const PLINT cat_pattern[KC_CYCLE_N_CLASSES + 1] = {0, 1, 3, 2, 8, 0};
 
 /* A cell that has no gait: light grey with the category's hatching, or dark grey (failed). */
 static void invalid_cell(int cat, double x0, double x1, double y0, double y1)
@@ -936,27 +986,25 @@ static double half_step(const kc_grid *g)
     return g->start != 0 ? 0.05 * fabs(g->start) : 0.5;
 }
 
-static void sweep_legend(const int *present, int with_valid, PLINT position, double x, double y)
+/* The legend of the sweep plot: the categories present, at (x0..x1, top y1) of the page. */
+static void sweep_legend(const int *present, int with_valid, double x0, double x1, double y1)
 {
     static char text[KC_CYCLE_N_CLASSES + 1][96];
     legend L = {0};
     if (with_valid)
-        legend_add(&L, PL_LEGEND_LINE | PL_LEGEND_SYMBOL, "valid cycle: gait", C_BLUE, 1, 2.0, 0,
-                   "#(0850)");
+        legend_add(&L, LG_LINE | LG_SYMBOL, "valid cycle: gait", C_BLUE, 1, 2.0);
     for (int c = 1; c <= KC_CYCLE_N_CLASSES; c++) {
         if (!present[c])
             continue;
-        if (c == KC_CYCLE_N_CLASSES)
+        if (c == KC_CYCLE_N_CLASSES) {
             snprintf(text[c], sizeof text[c], "failed (see the CSV error column)");
-        else
+            legend_add(&L, LG_BOX, text[c], C_FAIL, 1, 1.0);
+        } else {
             snprintf(text[c], sizeof text[c], "no proper cycle: %s", kc_cycle_class_name(c));
-        legend_add(&L, PL_LEGEND_COLOR_BOX, text[c], c == KC_CYCLE_N_CLASSES ? C_FAIL : C_DARK, 1,
-                   1.0, cat_pattern[c], NULL);
-        if (c != KC_CYCLE_N_CLASSES)
-            L.box_scale[L.n - 1] = 1.1;
+            legend_add_hatch(&L, text[c], C_DARK, C_LIGHT, cat_pattern[c]);
+        }
     }
-    if (L.n)
-        legend_draw(&L, position, x, y, 0.8);
+    legend_box(&L, x0, x1, y1, 1);
 }
 
 int kc_plot_sweep(const kc_scene *sc, const kc_grid *g, int n_grids, const kc_sweep_row *rows,
@@ -1030,10 +1078,7 @@ int kc_plot_sweep(const kc_scene *sc, const kc_grid *g, int n_grids, const kc_sw
         char t3[200];
         escape(t3, sizeof t3, t2);
         axes(xl, ylab, t3);
-        sweep_legend(present, n_valid > 0,
-                     PL_POSITION_RIGHT | PL_POSITION_TOP | PL_POSITION_OUTSIDE |
-                         PL_POSITION_VIEWPORT,
-                     0.015, 0.0);
+        sweep_legend(present, n_valid > 0, 0.72, 0.99, 0.88);
         return plot_end(err, n);
     }
     grid_label(yl, sizeof yl, &g[1]);
@@ -1069,7 +1114,7 @@ int kc_plot_sweep(const kc_scene *sc, const kc_grid *g, int n_grids, const kc_sw
         }
     }
     char t2[200], t3[260];
-    snprintf(t2, sizeof t2, "%s over the grid (fig. 6d); hatched: no gait (fig. 6e)", what);
+    snprintf(t2, sizeof t2, "%s over the grid (fig. 6d); grey: no gait (fig. 6e)", what);
     escape(t3, sizeof t3, t2);
     axes(xl, yl, t3);
     if (n_valid > 0) {
@@ -1085,9 +1130,7 @@ int kc_plot_sweep(const kc_scene *sc, const kc_grid *g, int n_grids, const kc_sw
                    &ticks, &sub_ticks, &nval, (PLFLT_MATRIX)vals);
         text_size(1.0);
     }
-    sweep_legend(present, 0,
-                 PL_POSITION_RIGHT | PL_POSITION_TOP | PL_POSITION_OUTSIDE | PL_POSITION_VIEWPORT,
-                 0.14, 0.0);
+    sweep_legend(present, 0, 0.715, 0.99, 0.88);
     return plot_end(err, n);
 }
 
@@ -1140,20 +1183,17 @@ int kc_plot_compare(const char *file, const double *t_sim, const double *x_sim, 
     line_gaps(n_meas, t_meas, x_meas);
     int marks = n_meas <= 300;
     if (marks) {
-        plssym(0.0, 0.9);
+        plssym(0.0, 0.6);
         for (int i = 0; i < n_meas; i++)
             if (isfinite(t_meas[i]) && isfinite(x_meas[i]))
-                plpoin(1, &t_meas[i], &x_meas[i], 4);
+                plpoin(1, &t_meas[i], &x_meas[i], 17);
         plssym(0.0, 1.0);
     }
     plwidth(1.0);
     axes("time t (s)", "head position (mm)", "head position: simulated and measured");
     legend L = {0};
-    legend_add(&L, PL_LEGEND_LINE, "simulated", C_BLUE, 1, 2.0, 0, NULL);
-    legend_add(&L, marks ? PL_LEGEND_LINE | PL_LEGEND_SYMBOL : PL_LEGEND_LINE, "measured", C_FG, 1,
-               1.5, 0, "#(0840)");
-    legend_draw(&L, PL_POSITION_RIGHT | PL_POSITION_TOP | PL_POSITION_OUTSIDE |
-                        PL_POSITION_VIEWPORT,
-                0.015, 0.0, 0.85);
+    legend_add(&L, LG_LINE, "simulated", C_BLUE, 1, 2.0);
+    legend_add(&L, marks ? LG_LINE | LG_SYMBOL : LG_LINE, "measured", C_FG, 1, 1.5);
+    legend_box(&L, 0.795, 0.99, 0.90, 1);
     return plot_end(err, n);
 }

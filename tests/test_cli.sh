@@ -290,5 +290,88 @@ check "path with undesignable anchors exits 0" is "$rc" 0
 check "path with undesignable anchors: a note" has "$T/err" "no anchor radii"
 check "path with undesignable anchors: no anchors in the JSON" jqt "$T/out" 'has("anchors") | not'
 
+# ---- 12. --plot: figures drawn with PLplot (PNG, SVG), bad extensions, atomic plot files
+is_png() { [ -s "$1" ] && [ "$(head -c 8 "$1" | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ]; }
+is_svg() { [ -s "$1" ] && { head -c 5 "$1" | grep -q '^<?xml' || grep -q '<svg' "$1"; }; }
+P=$T/plots
+mkdir "$P"
+SWEEP2=(--grid segments.0.lambda=0.7:0.9:3 --grid segments.1.lambda=0.55:0.8:3)
+for ext in png svg; do
+    run path "$PROTO" --plot "$P/path.$ext"; check "path --plot .$ext exits 0" is "$rc" 0
+    check "path --plot writes a $ext" "is_$ext" "$P/path.$ext"
+    run run "$PROTO" --cycles 2 --plot "$P/run.$ext"; check "run --plot .$ext exits 0" is "$rc" 0
+    check "run --plot writes a $ext" "is_$ext" "$P/run.$ext"
+    run sweep "$PROTO" "${SWEEP2[@]}" --plot "$P/sweep2.$ext"
+    check "sweep (2 grids) --plot .$ext exits 0" is "$rc" 0
+    check "sweep (2 grids) --plot writes a $ext" "is_$ext" "$P/sweep2.$ext"
+    run sweep "$PROTO" --grid segments.1.lambda=0.5:0.8:4 --plot "$P/sweep1.$ext"
+    check "sweep (1 grid, a failed point) --plot .$ext exits 0" is "$rc" 0
+    check "sweep (1 grid) --plot writes a $ext" "is_$ext" "$P/sweep1.$ext"
+done
+run path "$PROTO" --json --plot "$P/p.png"
+check "path --plot: sampled paths, a plot stage" jqt "$T/out" '(.paths.stretch.n_samples > 100)
+    and ([.stages[].name] | index("plot")) and ([.skipped[].name] | index("samples") | not)'
+run run "$PROTO" --cycles 1 --json --trace "$P/trace.csv" --plot "$P/trace.png"
+check "run --trace --plot exits 0" is "$rc" 0
+check "run --trace --plot: the trace is complete" is "$(($(wc -l <"$P/trace.csv") - 1))" "$(jq .steps "$T/out")"
+check "run --trace --plot: the plot" is_png "$P/trace.png"
+check "run --plot: a plot stage" jqt "$T/out" '[.stages[].name] | index("plot")'
+run path "$PROTO" --plot "$P/coarse.png" --set path.step=0.5
+check "path --plot with a coarse path.step exits 0" is "$rc" 0
+for c in "path $PROTO" "run $PROTO --cycles 1" "sweep $PROTO --grid segments.1.lambda=0.55:0.6:2"; do
+    read -ra argv <<<"$c"
+    run "${argv[@]}" --plot "$P/fig.pdf"
+    check "${argv[0]} --plot .pdf exits 2" is "$rc" 2
+    check "${argv[0]} --plot .pdf names the allowed extensions" has "$T/err" "(allowed extensions: .png, .svg)"
+    check "${argv[0]} --plot .pdf writes nothing" [ ! -e "$P/fig.pdf" ]
+    run "${argv[@]}" --plot "$P/noext"
+    check "${argv[0]} --plot without extension exits 2" is "$rc" 2
+    run "${argv[@]}" --plot /nonexistent_dir/fig.png
+    check "${argv[0]} --plot unwritable exits 1" is "$rc" 1
+    check "${argv[0]} --plot unwritable is named" has "$T/err" "/nonexistent_dir/fig.png"
+    mkdir -p "$P/adir.png"
+    run "${argv[@]}" --plot "$P/adir.png"
+    check "${argv[0]} --plot onto a directory exits 1" is "$rc" 1
+done
+run path "$T/one.cfg" --plot "$P/one_seg.png"; check "path --plot with 1 segment exits 2" is "$rc" 2
+check "path --plot with 1 segment writes nothing" [ ! -e "$P/one_seg.png" ]
+run sweep "$PROTO" "${SWEEP2[@]}" --grid pipe.mu=0.5:0.6:2 --plot "$P/sweep3.png"
+check "sweep --plot with 3 grids exits 2" is "$rc" 2
+check "sweep --plot with 3 grids: message" has "$T/err" "one or two --grid keys"
+check "--plot leaves no temporary files" is "$(find "$T" -name '*.tmp.*' | wc -l)" 0
+
+# ---- 13. design studies: sweep CSV, compare, fit from the command line
+SYN=scenes/synthetic_head.csv
+run sweep "$PROTO" --grid segments.0.lambda=0.8:0.9:2 --grid segments.1.lambda=0.75:0.8:2 --csv "$T/sw.csv"
+check "sweep --csv exits 0" is "$rc" 0
+check "sweep CSV header names the keys" grep -q '^segments.0.lambda,segments.1.lambda,status,error,n_stretch,n_compress,class,stroke_mm' "$T/sw.csv"
+check "sweep CSV: a row per point" is "$(($(wc -l <"$T/sw.csv") - 1))" 4
+check "sweep CSV: first grid slowest" is "$(awk -F, 'NR > 1 {printf "%s/%s ", $1, $2}' "$T/sw.csv")" "0.8/0.75 0.8/0.8 0.9/0.75 0.9/0.8 "
+check "sweep CSV: failed point keeps its error, others run" is "$(awk -F, 'NR > 1 {printf "%s ", $3}' "$T/sw.csv")" "ok error ok ok "
+run sweep "$PROTO" --grid segments.0.lambda=0.8:0.9 ; check "sweep: malformed grid exits 2" is "$rc" 2
+check "sweep: malformed grid message" has "$T/err" "KEY=START:STOP:COUNT"
+run sweep "$PROTO" --grid segments.0.lambda=0.8:0.9:2 --json
+check "sweep --json" jqt "$T/out" '.points == 2 and .failed == 0 and .grid[0].key == "segments.0.lambda"'
+run compare "$PROTO" --measured "$SYN" --period 6.8 --json
+check "compare exits 0" is "$rc" 0
+check "compare JSON without nan" no_nan "$T/out"
+check "compare: 4 cycles, the synthetic gait, errors from the numbers" jqt "$T/out" '.cycles == 4 and
+    near(.gait.measured; 42.0555; 1e-3) and near(.gait.error; (.gait.simulated - .gait.measured) / .gait.measured; 1e-12)
+    and (.per_cycle | length == 4) and (.profile.measured | length == 101) and .trajectory_rms > 1'
+run compare "$PROTO" --measured "$SYN" --period 6.8 --set segments.1.lambda=0.63 --json
+check "compare with the record's own design: no error" jqt "$T/out" '.trajectory_rms < 0.5 and (.gait.error | fabs) < 1e-3'
+run compare "$PROTO" --measured "$SYN" --period 6.8 --plot "$T/cmp.png"
+check "compare --plot writes a png" is_png "$T/cmp.png"
+printf 't_s,head_mm\n0,1\n1,oops\n' >"$T/bad.csv"
+run compare "$PROTO" --measured "$T/bad.csv"; check "compare: malformed record exits 2" is "$rc" 2
+check "compare: the line and column" has "$T/err" "bad.csv:3: column head_mm: 'oops' is not a finite number"
+run compare "$PROTO" --measured "$SYN" --period -1; check "compare: bad --period exits 2" is "$rc" 2
+run fit "$PROTO" --measured "$SYN" --period 6.8 --free segments.1.lambda:0.58:0.66 --out "$T/fitted.cfg" --json
+check "fit exits 0" is "$rc" 0
+check "fit recovers lambda_II = 0.63" jqt "$T/out" 'near(.parameters[0].value; 0.63; 2e-3) and .parameters[0].identifiable and .ssr < .ssr_initial'
+check "fit writes a loadable scene with the value" jqt <("$CRAWL" path "$T/fitted.cfg" --json) '.segments[1].lambda > 0.62 and .segments[1].lambda < 0.64'
+run fit "$PROTO" --free drive.cycles; check "fit: an int key exits 2" is "$rc" 2
+run fit "$PROTO" --free pipe.mu:2:1; check "fit: bad bounds exit 2" is "$rc" 2
+
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
