@@ -309,6 +309,31 @@ static void trk_pick_leader(trk *t)
     }
 }
 
+/* Hand the lead to the softest free segment when the leader has positive stiffness and a
+ * softer one is free: d l_t / d s = 1 + h_L sum 1 / h_i is then of order one. Returns 1 if
+ * the leader changed (the cached event is dropped: it is a length of the leader). */
+static int trk_soften_leader(trk *t)
+{
+    int L = t->leader, best = -1;
+    if (L < 0 || seg_sign(&t->c->seg[L], t->br[L]) < 0)
+        return 0;
+    double hb = fabs(seg_h(&t->c->seg[L], t->l[L]));
+    for (int i = 0; i < t->c->n; i++) {
+        if (t->stop[i] || i == L)
+            continue;
+        double h = fabs(seg_h(&t->c->seg[i], t->l[i]));
+        if (h < hb) {
+            hb = h;
+            best = i;
+        }
+    }
+    if (best < 0)
+        return 0;
+    t->leader = best;
+    t->ev_valid = 0;
+    return 1;
+}
+
 /* Fill the state at leader length s; returns the total length. */
 static double trk_set(trk *t, double s)
 {
@@ -1197,8 +1222,20 @@ static int advance_to(trk *t, kc_path *p, int d, double target)
         double s_ev = t->ev_s, F_ev = t->ev_F;
         /* the target before the event? (the state is still at s0 here) */
         if (d * (t->ev_lt - target) >= 0.0) {
+            trk keep = *t;
             double s = solve_target(t, &x, s0, s_ev);
             trk_set(t, s);
+            double miss = fabs(t->lt - target);
+            if (miss > 1e-12 * (1.0 + fabs(target)) && trk_soften_leader(&keep)) {
+                /* l_t(s) too steep to hit the target (a stiff leader next to a nearly
+                 * force-free segment): again from here, led by the softest segment */
+                *t = keep;
+                continue;
+            }
+            if (miss > 1e-9 * (1.0 + fabs(target))) { /* never a state off its l_t */
+                *t = keep;
+                return KC_ENOCONV;
+            }
             t->lt = target;
             return KC_OK;
         }
@@ -1258,6 +1295,11 @@ static int advance_to(trk *t, kc_path *p, int d, double target)
                 t->br[i] += up ? 1 : -1;
             t->l[i] = end_l;
         }
+        /* the segments that reached an end now sit on it exactly: l_t is their sum (a nearly
+         * force-free segment's inverse may have been far from its end in length) */
+        t->lt = 0.0;
+        for (int i = 0; i < c->n; i++)
+            t->lt += t->l[i];
         trk_pick_leader(t);
         int st = settle(t, p, KC_JUMP_FOLD, &before, released);
         if (st)
@@ -1415,6 +1457,13 @@ int kc_path_trace(const kc_chain *c, int direction, const kc_path_opts *o, kc_pa
      * residual (its minimiser stops at the tolerance of a plain descent) */
     if (!st && o->exact && (p->max_negative > 1 || p->max_force_residual > tol_force(c)))
         st = KC_EINVARIANT;
+    for (int k = 0; !st && o->exact && k < p->n_samples; k++) { /* the lengths add up to l_t */
+        double sum = 0.0;
+        for (int i = 0; i < c->n; i++)
+            sum += p->samples[k].l[i];
+        if (!(fabs(sum - p->samples[k].lt) <= 1e-9 * (1.0 + fabs(p->samples[k].lt))))
+            st = KC_EINVARIANT;
+    }
     p->status = st;
     return st;
 }

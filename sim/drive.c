@@ -241,8 +241,10 @@ int kc_drive_next(kc_drive *v, kc_frame *f)
         store(v, f, v->buf + v->n++ * v->stride);
         if (f->cycle_end) {
             v->cycles_computed++;
-            if (same_start(v))
+            if (same_start(v)) {
                 v->pos = 0; /* this cycle repeats: replay it from now on */
+                v->from_start = v->cycles_computed == 1;
+            }
             else {
                 v->n = v->n_fine = 0; /* record the next one */
                 remember_start(v);
@@ -304,6 +306,20 @@ void kc_drive_fine_frame(const kc_drive *v, int k, kc_frame *f)
         load(v, v->buf + v->last * v->stride, f);
     else
         load(v, v->fine + (rec->fine_off + k) * v->stride, f);
+}
+
+int kc_drive_rewind(kc_drive *v, const kc_drive_def *d)
+{
+    if (v->pos < 0 || !v->from_start)
+        return 0;
+    v->d = *d;
+    v->tr.c = d->chain;
+    for (long k = 0; k < v->n; k++)
+        v->rec[k].start.c = d->chain;
+    v->pos = 0;
+    v->cycles_computed = 0;
+    v->wall = 0.0;
+    return 1;
 }
 
 int kc_drive_replaying(const kc_drive *v)

@@ -79,6 +79,8 @@ typedef struct { /* fields are private */
     double start_l[KC_CHAIN_MAX];
     int start_stop[KC_CHAIN_MAX], start_br[KC_CHAIN_MAX];
     long cycles_computed;    /* cycles whose frames were computed (the rest were replayed) */
+    int from_start;          /* the replayed cycle is the first one (it starts where the
+                                drive starts): kc_drive_rewind can reuse it */
     double wall;             /* s, wall time spent computing frames */
 } kc_drive;
 
@@ -98,6 +100,10 @@ int kc_drive_next(kc_drive *v, kc_frame *f);
  * failure. */
 int kc_drive_fine(kc_drive *v, int *n);
 void kc_drive_fine_frame(const kc_drive *v, int k, kc_frame *f);
+/* Restart a drive whose replayed cycle is its first one from the beginning, for another run
+ * of the same kinematics: d must equal the drive's definition in content (its chain and robot
+ * may be other copies). Returns 1, or 0 (nothing changed) when it cannot be reused. */
+int kc_drive_rewind(kc_drive *v, const kc_drive_def *d);
 /* 1 when every cycle from the next one on replays the last computed cycle. */
 int kc_drive_replaying(const kc_drive *v);
 void kc_drive_free(kc_drive *v);

@@ -568,10 +568,12 @@ static int check_crawl(const load_ctx *c, config_t *cfg)
                                a->segment, j);
             }
     }
-    if (sc->drive_dt > sc->drive_snap_time) {
-        snprintf(allowed, sizeof allowed, "<= drive.snap_time = %.6g s", sc->drive_snap_time);
+    if (sc->drive_dt > sc->drive_snap_time / KC_SNAP_MIN_STEPS * (1.0 + 1e-12)) {
+        snprintf(allowed, sizeof allowed, "<= drive.snap_time / %d = %.6g s: a jump takes at least "
+                 "%d steps", KC_SNAP_MIN_STEPS, sc->drive_snap_time / KC_SNAP_MIN_STEPS,
+                 KC_SNAP_MIN_STEPS);
         return fail_at(c, config_lookup(cfg, "drive.dt"), "drive.dt", allowed,
-                       "%.15g is longer than a jump", sc->drive_dt);
+                       "%.15g is too long for the jumps", sc->drive_dt);
     }
     if (!isnan(sc->drive_lt_min) && !isnan(sc->drive_lt_max) &&
         !(sc->drive_lt_min < sc->drive_lt_max)) {

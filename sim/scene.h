@@ -9,6 +9,9 @@
 #include "model/kresling.h"
 
 #define KC_MAX_SEGMENTS 8 /* = KC_CHAIN_MAX, the solver's limit */
+/* drive.dt <= drive.snap_time / KC_SNAP_MIN_STEPS: with one ODE step per jump the gait was
+ * 32 % off (tests/test_stress.c), with 10 it is within 0.2 % (build/bench_run) */
+#define KC_SNAP_MIN_STEPS 10
 
 /* One group of anchors on a segment (paper table 3); geometry as in model/anchor.h. */
 typedef struct {

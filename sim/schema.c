@@ -171,7 +171,7 @@ static const kc_schema_entry schema[] = {
      .doc = "default drive range beyond the two jumps"},
     {.key = "drive.dt", .type = KC_TYPE_FLOAT, .unit = "s", DEFAULT("0.0005"),
      INTERVAL(1e-6, 0, 1, 0), .offset = SCENE(drive_dt),
-     .doc = "fine time step: jumps (in ceil(snap_time / dt) steps), contact changes and slip"},
+     .doc = "fine time step: jumps (in ceil(snap_time / dt) steps, at least 10), contact changes and slip"},
     {.key = "drive.dt_max", .type = KC_TYPE_FLOAT, .unit = "s", DEFAULT("0.05"),
      INTERVAL(1e-6, 0, 10, 0), .offset = SCENE(drive_dt_max),
      .doc = "coarse time step (below drive.dt: drive.dt): ode quasi-static while every touching tip sticks and no contact changes; the analytic engine's step"},

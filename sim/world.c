@@ -34,6 +34,9 @@
 #define MOTION_SIGN (-1.0)
 #define QS_INERTIA KC_WORLD_QS_INERTIA
 #define QS_DT_REF 1e-3 /* s: below this step the quasi-static inertia scale shrinks with dt */
+/* ... but not below this: at 1e-7 (a graded step before a fold) ODE's LDLT factorisation
+ * meets a zero pivot and aborts the process (assertion in dxLDLTRemove) */
+#define QS_INERTIA_MIN 1e-5
 #define QS_ESCAPE_SPEED 10.0 /* mm/s: beyond the kinematic speeds, a quasi-static step is lost */
 
 typedef struct {
@@ -297,7 +300,7 @@ void kc_world_set_dt(kc_world *w, double dt)
     double kp = w->def.foam_k / MM, kd = w->def.foam_c / MM; /* N/m, N s/m */
     w->def.dt = dt;
     /* the restart from rest costs scale m v / dt: keep it at most QS_INERTIA m v / QS_DT_REF */
-    double scale = QS_INERTIA * fmin(1.0, dt / QS_DT_REF);
+    double scale = fmax(QS_INERTIA * fmin(1.0, dt / QS_DT_REF), QS_INERTIA_MIN);
     if (scale != w->qs_scale) {
         w->qs_scale = scale;
         w->mass_qs = w->mass;

@@ -269,7 +269,7 @@ while IFS='|' read -r set want; do
 done <<'EOF_RUN'
 pipe.radius=30|pipe.radius: 30 is narrower than the retracted robot (allowed: > 39.1969
 robot.mass=0|robot.mass: 0 is out of range (allowed: (0, 1e+06])
-drive.dt=0.1|drive.dt: 0.1 is longer than a jump (allowed: <= drive.snap_time = 0.05 s)
+drive.dt=0.1|drive.dt: 0.1 is too long for the jumps (allowed: <= drive.snap_time / 10 = 0.005 s: a jump takes at least 10 steps)
 drive.lt_min=10|drive.lt_min: 10 is outside (allowed: [20, 99.2979] mm, the solver's path)
 drive.lt_max=200|drive.lt_max: 200 is outside
 pipe.radius=200|anchors.0: no bend angle
