@@ -274,8 +274,8 @@ static double detect_period(const kc_measured *m, double lo, double hi)
     return best_lag;
 }
 
-int kc_compare(const kc_scene *sc0, const kc_measured *m, double period, kc_comparison *c,
-               char *err, size_t n)
+int kc_compare(const kc_scene *sc0, const kc_measured *m, double period, kc_run_cache *cache,
+               kc_comparison *c, char *err, size_t n)
 {
     memset(c, 0, sizeof *c);
     kc_scene *sc = malloc(sizeof *sc);
@@ -313,7 +313,7 @@ int kc_compare(const kc_scene *sc0, const kc_measured *m, double period, kc_comp
     }
     sc->drive_cycles = nmax;
     FILE *trace = tmpfile();
-    int st = trace ? kc_run(sc, trace, &c->run, err, n) : KC_ENOMEM;
+    int st = trace ? kc_run_cached(sc, trace, cache, &c->run, err, n) : KC_ENOMEM;
     if (!st)
         st = trace_head(trace, &c->sim_t, &c->sim_head, &c->sim_n);
     if (trace)

@@ -50,9 +50,10 @@ typedef struct {
 } kc_comparison;
 
 /* Simulate the scene for as many cycles as were measured (at least 1) and compare. period: s,
- * or <= 0 for the scene's measured.cycle_time or detection. KC_OK, or an error with err. */
-int kc_compare(const kc_scene *sc, const kc_measured *m, double period, kc_comparison *c,
-               char *err, size_t n);
+ * or <= 0 for the scene's measured.cycle_time or detection; cache: NULL or as for
+ * kc_run_cached. KC_OK, or an error with err. */
+int kc_compare(const kc_scene *sc, const kc_measured *m, double period, kc_run_cache *cache,
+               kc_comparison *c, char *err, size_t n);
 void kc_comparison_free(kc_comparison *c);
 
 #endif

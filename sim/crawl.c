@@ -521,7 +521,7 @@ static int cmd_compare(int argc, char **argv)
         return EXIT_USAGE;
     }
     kc_comparison c;
-    int st = kc_compare(&sc, &m, period, &c, err, sizeof err);
+    int st = kc_compare(&sc, &m, period, NULL, &c, err, sizeof err);
     if (st) {
         fprintf(stderr, "crawl: %s: %s\n", st == KC_ESCENE ? a.measured : sc.file, err);
         kc_measured_free(&m);

@@ -109,18 +109,15 @@ int kc_drive_init(kc_drive *v, const kc_drive_def *d)
     memcpy(v->group, s.group, sizeof v->group);
     v->stride = F_L + v->chain_n + 2 + 3 * v->n_tips;
     remember_start(v);
+    v->first.lt = kc_tracker_lengths(&v->tr, v->first.l);
+    finish(v, &v->first);
     v->wall = kc_wall_time() - t0;
     return KC_OK;
 }
 
 void kc_drive_first(const kc_drive *v, kc_frame *f)
 {
-    kc_sample smp;
-    kc_tracker_sample(&v->tr, &smp);
-    memset(f, 0, sizeof *f);
-    f->lt = smp.lt;
-    memcpy(f->l, smp.l, sizeof f->l);
-    finish(v, f);
+    *f = v->first;
 }
 
 /* l_t at drive time tau in [0, cycle_time] of a cycle. */

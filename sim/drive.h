@@ -78,6 +78,7 @@ typedef struct { /* fields are private */
     long n_fine, cap_fine;
     double start_l[KC_CHAIN_MAX];
     int start_stop[KC_CHAIN_MAX], start_br[KC_CHAIN_MAX];
+    kc_frame first;          /* the state the drive starts from */
     long cycles_computed;    /* cycles whose frames were computed (the rest were replayed) */
     int from_start;          /* the replayed cycle is the first one (it starts where the
                                 drive starts): kc_drive_rewind can reuse it */

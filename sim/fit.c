@@ -68,6 +68,7 @@ typedef struct {
     int m_res;
     char err[1024];      /* the last evaluation failure */
     int failures;
+    kc_run_cache *cache; /* keys that leave the design alone reuse its kinematics */
 } fit_ctx;
 
 static double x_of(const kc_fit_param *p, double z)
@@ -92,7 +93,7 @@ static int residuals(fit_ctx *c, const double *x, double *res)
     int st = sc ? kc_scene_load(sc, c->scene, all, m, c->err, sizeof c->err) : KC_ENOMEM;
     if (!st && c->m) {
         kc_comparison cmp;
-        st = kc_compare(sc, c->m, c->period, &cmp, c->err, sizeof c->err);
+        st = kc_compare(sc, c->m, c->period, c->cache, &cmp, c->err, sizeof c->err);
         if (!st) {
             for (int j = 1; j <= KC_COMPARE_PHASES; j++)
                 res[j - 1] = cmp.sim_profile[j] - cmp.profile[j];
@@ -101,7 +102,7 @@ static int residuals(fit_ctx *c, const double *x, double *res)
         kc_comparison_free(&cmp);
     } else if (!st) {
         kc_run_result r;
-        st = kc_run(sc, NULL, &r, c->err, sizeof c->err);
+        st = kc_run_cached(sc, NULL, c->cache, &r, c->err, sizeof c->err);
         if (!st) {
             int k = 0;
             double T = isnan(sc->measured_cycle_time) ? r.cycle_time : sc->measured_cycle_time;
@@ -197,18 +198,36 @@ static void identify(kc_fit_result *r, const gsl_matrix *J, double ssr)
         r->p[i].sensitivity = gsl_blas_dnrm2(&col.vector);
         maxcol = fmax(maxcol, r->p[i].sensitivity);
     }
-    gsl_matrix *A = gsl_matrix_alloc((size_t)p, (size_t)p);
+    /* J^T J over the parameters the residuals depend on (a zero column would make it
+     * singular and hide the others' errors) */
+    int idx[KC_FIT_MAX_FREE], nq = 0;
+    for (int i = 0; i < p; i++)
+        if (r->p[i].sensitivity > 1e-9 * maxcol && r->p[i].sensitivity > 0.0)
+            idx[nq++] = i;
+    gsl_matrix *A = nq ? gsl_matrix_alloc((size_t)nq, (size_t)nq) : NULL;
     int singular = !A;
     if (A) {
-        gsl_blas_dgemm(CblasTrans, CblasNoTrans, 1.0, J, J, 0.0, A);
+        for (int a = 0; a < nq; a++)
+            for (int b = 0; b < nq; b++) {
+                gsl_vector_const_view ca = gsl_matrix_const_column(J, (size_t)idx[a]);
+                gsl_vector_const_view cb = gsl_matrix_const_column(J, (size_t)idx[b]);
+                double v;
+                gsl_blas_ddot(&ca.vector, &cb.vector, &v);
+                gsl_matrix_set(A, (size_t)a, (size_t)b, v);
+            }
         gsl_error_handler_t *old = gsl_set_error_handler_off();
         singular = gsl_linalg_cholesky_decomp1(A) != GSL_SUCCESS ||
                    gsl_linalg_cholesky_invert(A) != GSL_SUCCESS;
         gsl_set_error_handler(old);
     }
+    double se[KC_FIT_MAX_FREE];
+    for (int i = 0; i < p; i++)
+        se[i] = NAN;
+    for (int a = 0; !singular && a < nq; a++)
+        se[idx[a]] = sqrt(sigma2 * gsl_matrix_get(A, (size_t)a, (size_t)a));
     for (int i = 0; i < p; i++) {
         kc_fit_param *q = &r->p[i];
-        q->std_error = singular ? NAN : sqrt(sigma2 * gsl_matrix_get(A, (size_t)i, (size_t)i));
+        q->std_error = se[i];
         double span = q->hi - q->lo;
         if (!(q->sensitivity > 1e-9 * maxcol) || q->sensitivity == 0.0) {
             q->identifiable = 0;
@@ -234,7 +253,7 @@ static void identify(kc_fit_result *r, const gsl_matrix *J, double ssr)
 int kc_fit(const char *scene, const char *const *sets, int n_sets, const kc_measured *m,
            double period, kc_fit_result *r, char *err, size_t n)
 {
-    fit_ctx c = {scene, sets, n_sets, m, period, r, 0, {0}, 0};
+    fit_ctx c = {scene, sets, n_sets, m, period, r, 0, {0}, 0, NULL};
     kc_scene *sc = malloc(sizeof *sc);
     if (!sc)
         return KC_ENOMEM;
@@ -294,6 +313,7 @@ int kc_fit(const char *scene, const char *const *sets, int n_sets, const kc_meas
     if (st)
         return st;
     r->n_residuals = c.m_res;
+    c.cache = kc_run_cache_new(); /* NULL is fine: nothing reused */
     int p = r->n_free;
     size_t mr = (size_t)c.m_res, pr = (size_t)p;
     gsl_multifit_nlinear_parameters fp = gsl_multifit_nlinear_default_parameters();
@@ -344,5 +364,6 @@ int kc_fit(const char *scene, const char *const *sets, int n_sets, const kc_meas
     gsl_matrix_free(J);
     gsl_vector_free(z);
     gsl_multifit_nlinear_free(w);
+    kc_run_cache_free(c.cache);
     return st;
 }

@@ -27,6 +27,40 @@ typedef struct {
     int axial_load;        /* gravity has a component along the pipe */
 } setup;
 
+/* The inputs of the kinematic sequence (model and drive), zero-padded for memcmp. */
+typedef struct {
+    kc_segment_params seg[KC_CHAIN_MAX];
+    kc_anchor_params anc[KC_CHAIN_MAX];
+    double tail_fraction, lt_min, lt_max, cycle_time, snap_time, dt, dt_fine, pipe_radius;
+    int n, snap_steps;
+} drive_key;
+
+struct kc_run_cache {
+    int path_valid;               /* the paths and cycle of ... */
+    kc_segment_params seg[KC_CHAIN_MAX]; /* ... these segments (zero-padded) */
+    int n;
+    double min_jump;
+    int path_status, n_jumps[2];
+    kc_cycle cy;
+    double cut[2], lt_lo, lt_hi;
+    int drive_valid[2];           /* per engine (0 analytic, 1 ode): a drive to rewind */
+    drive_key key[2];
+    kc_drive drv[2];
+};
+
+kc_run_cache *kc_run_cache_new(void)
+{
+    return calloc(1, sizeof(kc_run_cache));
+}
+
+void kc_run_cache_free(kc_run_cache *c)
+{
+    for (int k = 0; c && k < 2; k++)
+        if (c->drive_valid[k])
+            kc_drive_free(&c->drv[k]);
+    free(c);
+}
+
 double kc_wall_time(void)
 {
     struct timespec t;
@@ -122,7 +156,8 @@ int kc_scene_anchors(const kc_scene *sc, const kc_segment *seg, const double cut
 }
 
 /* Segments, chain, cycle (two segments), anchor design and the drive range. */
-static int make_setup(const kc_scene *sc, setup *s, kc_run_result *r, char *err, size_t n)
+static int make_setup(const kc_scene *sc, setup *s, kc_run_cache *cache, kc_run_result *r,
+                      char *err, size_t n)
 {
     memset(s, 0, sizeof *s);
     s->sc = sc;
@@ -145,7 +180,20 @@ static int make_setup(const kc_scene *sc, setup *s, kc_run_result *r, char *err,
         }
     double t0 = kc_wall_time(), cut[2] = {NAN, NAN}, lt_lo = NAN, lt_hi = NAN;
     r->path_status = -1;
-    if (sc->n_segments == 2) {
+    kc_segment_params key[KC_CHAIN_MAX];
+    memset(key, 0, sizeof key);
+    memcpy(key, sc->segments, (size_t)sc->n_segments * sizeof *key);
+    int reused = cache && cache->path_valid && cache->n == sc->n_segments &&
+                 cache->min_jump == sc->path_min_jump && !memcmp(cache->seg, key, sizeof key);
+    if (reused) {
+        r->path_status = cache->path_status;
+        r->cy = cache->cy;
+        memcpy(r->n_jumps, cache->n_jumps, sizeof r->n_jumps);
+        memcpy(cut, cache->cut, sizeof cut);
+        lt_lo = cache->lt_lo;
+        lt_hi = cache->lt_hi;
+        kc_stage_skipped(&r->stages, "path", "reused: the same segments as the previous run");
+    } else if (sc->n_segments == 2) {
         kc_path a, b;
         kc_cycle cy;
         st = kc_cycle_trace(&s->chain, 0.0, sc->path_min_jump, &a, &b, &cy);
@@ -165,7 +213,20 @@ static int make_setup(const kc_scene *sc, setup *s, kc_run_result *r, char *err,
             lt_hi = cy.lt_max;
         }
     }
-    kc_stage_ran(&r->stages, "path", kc_wall_time() - t0);
+    if (!reused)
+        kc_stage_ran(&r->stages, "path", kc_wall_time() - t0);
+    if (cache && !reused) {
+        cache->path_valid = 1;
+        memcpy(cache->seg, key, sizeof key);
+        cache->n = sc->n_segments;
+        cache->min_jump = sc->path_min_jump;
+        cache->path_status = r->path_status;
+        cache->cy = r->cy;
+        memcpy(cache->n_jumps, r->n_jumps, sizeof r->n_jumps);
+        memcpy(cache->cut, cut, sizeof cut);
+        cache->lt_lo = lt_lo;
+        cache->lt_hi = lt_hi;
+    }
     t0 = kc_wall_time();
     st = kc_scene_anchors(sc, s->seg, cut, s->robot.anc, r->has_anchors, r->bend, r->cutoff,
                           err, n);
@@ -369,6 +430,7 @@ typedef struct {
     double hold[4][KC_CHAIN_MAX + 1]; /* s held per phase and holder (+1) */
     double wall;          /* s, wall time in engine_step */
     double wall_trace;    /* s, wall time writing the trace */
+    int reused;           /* the kinematics came from the cache */
     long steps;
     FILE *trace;
 } lane;
@@ -425,7 +487,8 @@ static int lane_step(lane *ln, const kc_frame *a, const kc_frame *b, double dt, 
  * drive.dt_max (its result does not depend on the step, see model/gait.h); the ode engine
  * by drive.dt, merging consecutive steps up to drive.dt_max in quasi-static mode while
  * every touching tip sticks, no jump is under way and no tip comes or goes. */
-static int run_lane(const setup *s, int ode, FILE *trace, kc_cycle_stats *cyc, lane *ln)
+static int run_lane(const setup *s, int ode, FILE *trace, kc_run_cache *cache,
+                    kc_cycle_stats *cyc, lane *ln)
 {
     const kc_scene *sc = s->sc;
     memset(ln, 0, sizeof *ln);
@@ -438,8 +501,27 @@ static int run_lane(const setup *s, int ode, FILE *trace, kc_cycle_stats *cyc, l
     kc_drive_def dd = {&s->chain, &s->robot, s->lt_min, s->lt_max, sc->drive_cycle_time,
                        sc->drive_snap_time, snap_steps > 0 ? snap_steps : 1, coarse,
                        ode ? sc->drive_dt : coarse, s->pipe_radius};
-    int st = kc_drive_init(&ln->drv, &dd);
-    if (st)
+    drive_key key;
+    memset(&key, 0, sizeof key);
+    memcpy(key.seg, s->sc->segments, (size_t)s->sc->n_segments * sizeof *key.seg);
+    memcpy(key.anc, s->robot.anc, sizeof key.anc);
+    key.tail_fraction = s->robot.tail_fraction;
+    key.lt_min = dd.lt_min;
+    key.lt_max = dd.lt_max;
+    key.cycle_time = dd.cycle_time;
+    key.snap_time = dd.snap_time;
+    key.dt = dd.dt;
+    key.dt_fine = dd.dt_fine;
+    key.pipe_radius = dd.pipe_radius;
+    key.n = s->sc->n_segments;
+    key.snap_steps = dd.snap_steps;
+    int st = KC_OK;
+    if (cache && cache->drive_valid[ode] && !memcmp(&cache->key[ode], &key, sizeof key)) {
+        ln->drv = cache->drv[ode]; /* taken over; given back at the end */
+        cache->drive_valid[ode] = 0;
+        kc_drive_rewind(&ln->drv, &dd);
+        ln->reused = 1;
+    } else if ((st = kc_drive_init(&ln->drv, &dd)))
         return st;
     kc_frame *prev = &ln->fr[0];
     kc_drive_first(&ln->drv, prev);
@@ -479,7 +561,14 @@ static int run_lane(const setup *s, int ode, FILE *trace, kc_cycle_stats *cyc, l
         }
     }
     kc_world_destroy(ln->e.w);
-    kc_drive_free(&ln->drv);
+    if (cache && !st && ln->drv.from_start && kc_drive_replaying(&ln->drv)) {
+        if (cache->drive_valid[ode])
+            kc_drive_free(&cache->drv[ode]);
+        cache->drv[ode] = ln->drv;
+        cache->key[ode] = key;
+        cache->drive_valid[ode] = 1;
+    } else
+        kc_drive_free(&ln->drv);
     return st;
 }
 
@@ -493,9 +582,15 @@ static double mean_gait(const kc_cycle_stats *c, int n)
 
 int kc_run(const kc_scene *sc, FILE *trace, kc_run_result *r, char *err, size_t errlen)
 {
+    return kc_run_cached(sc, trace, NULL, r, err, errlen);
+}
+
+int kc_run_cached(const kc_scene *sc, FILE *trace, kc_run_cache *cache, kc_run_result *r,
+                  char *err, size_t errlen)
+{
     memset(r, 0, sizeof *r);
     setup s;
-    int st = make_setup(sc, &s, r, err, errlen);
+    int st = make_setup(sc, &s, cache, r, err, errlen);
     if (st)
         return st;
     int nc = sc->drive_cycles;
@@ -516,14 +611,17 @@ int kc_run(const kc_scene *sc, FILE *trace, kc_run_result *r, char *err, size_t 
         return KC_ENOMEM;
     }
     long msg0 = kc_world_message_count();
-    st = run_lane(&s, 0, r->ode ? NULL : trace, ideal, &ln[0]);
+    st = run_lane(&s, 0, r->ode ? NULL : trace, cache, ideal, &ln[0]);
     if (!st && r->ode)
-        st = run_lane(&s, 1, trace, r->cycle, &ln[1]);
+        st = run_lane(&s, 1, trace, cache, r->cycle, &ln[1]);
     r->ode_messages = kc_world_message_count() - msg0;
     if (!st && !r->ode)
         memcpy(r->cycle, ideal, (size_t)nc * sizeof *ideal);
     const lane *shown = &ln[r->ode];
-    kc_stage_ran(&r->stages, "kinematics", ln[0].drv.wall + (r->ode ? ln[1].drv.wall : 0.0));
+    if (ln[0].reused && (!r->ode || ln[1].reused))
+        kc_stage_skipped(&r->stages, "kinematics", "reused: the same kinematics as the previous run");
+    else
+        kc_stage_ran(&r->stages, "kinematics", ln[0].drv.wall + (r->ode ? ln[1].drv.wall : 0.0));
     kc_stage_ran(&r->stages, "analytic", ln[0].wall);
     if (r->ode)
         kc_stage_ran(&r->stages, "ode", ln[1].wall);

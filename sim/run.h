@@ -81,6 +81,16 @@ int kc_scene_anchors(const kc_scene *sc, const kc_segment *seg, const double cut
  * Returns KC_OK, or KC_ESCENE / a solver status with a one-line message in err naming the
  * file, line and key where the input is at fault. */
 int kc_run(const kc_scene *sc, FILE *trace, kc_run_result *r, char *err, size_t errlen);
+
+/* What one run leaves for the next run of the same design (a sweep over friction, foam or
+ * mass, a fit of such keys): the paths and cycle of the last segments, and the kinematic
+ * sequence of the last drive of each engine. A run with a cache reuses them when their inputs
+ * are equal (byte for byte) and gives the same result as without. One cache per thread. */
+typedef struct kc_run_cache kc_run_cache;
+kc_run_cache *kc_run_cache_new(void);
+void kc_run_cache_free(kc_run_cache *c);
+int kc_run_cached(const kc_scene *sc, FILE *trace, kc_run_cache *cache, kc_run_result *r,
+                  char *err, size_t errlen);
 void kc_run_free(kc_run_result *r);
 
 /* Monotonic wall clock, s (for the stage timings). */

@@ -83,7 +83,8 @@ long kc_sweep_points(const kc_grid *g, int n_grids)
 
 /* One point: load, run, fill the row. */
 static void run_point(const char *scene, const char *const *sets, int n_sets, const kc_grid *g,
-                      int n_grids, const char *engine, long index, kc_sweep_row *row)
+                      int n_grids, const char *engine, long index, kc_run_cache *cache,
+                      kc_sweep_row *row)
 {
     memset(row, 0, sizeof *row);
     row->gait_ideal = row->gait = NAN;
@@ -117,7 +118,7 @@ static void run_point(const char *scene, const char *const *sets, int n_sets, co
     row->status = kc_scene_load(sc, scene, all, m, row->error, sizeof row->error);
     if (!row->status) {
         kc_run_result r;
-        row->status = kc_run(sc, NULL, &r, row->error, sizeof row->error);
+        row->status = kc_run_cached(sc, NULL, cache, &r, row->error, sizeof row->error);
         if (r.path_status >= 0) {
             row->has_cycle = 1;
             row->cls = r.cy.cls;
@@ -164,19 +165,25 @@ int kc_sweep_run_part(const char *scene, const char *const *sets, int n_sets, co
     long total = kc_sweep_points(g, n_grids), done = 0;
     long np = first < total && stride >= 1 ? (total - first + stride - 1) / stride : 0;
     int parallel = strcmp(engine, "ode") != 0; /* ODE: one thread */
-#pragma omp parallel for schedule(dynamic, 4) if (parallel)
-    for (long k = 0; k < np; k++) {
-        run_point(scene, sets, n_sets, g, n_grids, engine, first + k * stride, &rows[k]);
-        if (progress) {
+#pragma omp parallel if (parallel)
+    {
+        /* per thread: what a point leaves for the next one of the same design */
+        kc_run_cache *cache = kc_run_cache_new();
+#pragma omp for schedule(dynamic, 4)
+        for (long k = 0; k < np; k++) {
+            run_point(scene, sets, n_sets, g, n_grids, engine, first + k * stride, cache, &rows[k]);
+            if (progress) {
 #pragma omp critical(kc_sweep_progress)
-            {
-                done++;
-                if (done == np || done % (np / 100 + 1) == 0)
-                    fprintf(progress, "\rsweep: %ld / %ld points", done, np);
-                if (done == np)
-                    fprintf(progress, "\n");
+                {
+                    done++;
+                    if (done == np || done % (np / 100 + 1) == 0)
+                        fprintf(progress, "\rsweep: %ld / %ld points", done, np);
+                    if (done == np)
+                        fprintf(progress, "\n");
+                }
             }
         }
+        kc_run_cache_free(cache);
     }
     return KC_OK;
 }

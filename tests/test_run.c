@@ -144,8 +144,43 @@ static void test_errors(void)
     kc_run_free(&r);
 }
 
+/* A run of the same design reuses the paths and the kinematics of the one before, and gives
+ * exactly what a run without the cache gives. */
+static void test_cache(void)
+{
+    kc_run_cache *cache = kc_run_cache_new();
+    const char *a[] = {"drive.cycles=2"}, *b[] = {"drive.cycles=2", "pipe.mu=0.3"};
+    kc_scene sa, sb;
+    char err[1024];
+    kc_run_result ra, rb, fresh;
+    CHECK(cache && kc_scene_load(&sa, PROTO, a, 1, err, sizeof err) == KC_OK);
+    CHECK(kc_scene_load(&sb, PROTO, b, 2, err, sizeof err) == KC_OK);
+    CHECK(kc_run_cached(&sa, NULL, cache, &ra, err, sizeof err) == KC_OK);
+    CHECK(kc_run_cached(&sb, NULL, cache, &rb, err, sizeof err) == KC_OK);
+    CHECK(kc_run(&sb, NULL, &fresh, err, sizeof err) == KC_OK);
+    CHECK(ra.stages.n_skipped == 1 && rb.stages.n_skipped == 3); /* trace; + path, kinematics */
+    CHECK(!strcmp(rb.stages.skipped[0], "path") && !strcmp(rb.stages.skipped[1], "kinematics"));
+    CHECK(rb.kin_cycles == 0 && fresh.kin_cycles == 1);
+    CHECK(rb.gait_mean == fresh.gait_mean && rb.gait_ideal == fresh.gait_ideal);
+    for (int k = 0; k < 2; k++)
+        CHECK(!memcmp(rb.cycle[k].slip_axial, fresh.cycle[k].slip_axial, sizeof fresh.cycle[k].slip_axial) &&
+              rb.cycle[k].gait == fresh.cycle[k].gait);
+    CHECK(rb.gait_mean != ra.gait_mean); /* mu changes the ODE gait a little, not the ideal */
+    kc_run_free(&ra);
+    kc_run_free(&rb);
+    kc_run_free(&fresh);
+    /* another design: nothing reused */
+    const char *c[] = {"drive.cycles=1", "segments.1.lambda=0.62"};
+    CHECK(kc_scene_load(&sa, PROTO, c, 2, err, sizeof err) == KC_OK);
+    CHECK(kc_run_cached(&sa, NULL, cache, &ra, err, sizeof err) == KC_OK);
+    CHECK(ra.stages.n_skipped == 1 && ra.kin_cycles == 1);
+    kc_run_free(&ra);
+    kc_run_cache_free(cache);
+}
+
 int main(void)
 {
+    test_cache();
     test_no_ode();
     check_com_still("analytic");
     check_com_still("ode");

@@ -99,7 +99,7 @@ static void test_compare(void)
     CHECK(kc_scene_load(&sc, PROTO, same, 1, err, sizeof err) == KC_OK);
     sc.measured_cycle_time = NAN; /* detect the period */
     kc_comparison c;
-    CHECK(kc_compare(&sc, &m, 0.0, &c, err, sizeof err) == KC_OK);
+    CHECK(kc_compare(&sc, &m, 0.0, NULL, &c, err, sizeof err) == KC_OK);
     CHECK(!strcmp(c.period_source, "detected"));
     CHECK_REL(c.period, 6.8, 0.01);
     CHECK(c.n_cycles >= 3);
@@ -108,7 +108,7 @@ static void test_compare(void)
     kc_comparison_free(&c);
     /* another design: the comparison sees the difference */
     CHECK(kc_scene_load(&sc, PROTO, NULL, 0, err, sizeof err) == KC_OK);
-    CHECK(kc_compare(&sc, &m, 6.8, &c, err, sizeof err) == KC_OK);
+    CHECK(kc_compare(&sc, &m, 6.8, NULL, &c, err, sizeof err) == KC_OK);
     CHECK(!strcmp(c.period_source, "--period"));
     CHECK(fabs(c.sim_gait - c.gait_mean) > 3.0 && c.trajectory_rms > 1.0);
     kc_comparison_free(&c);
@@ -151,7 +151,7 @@ static void test_compare(void)
     fputs("t_s,head_mm\n0,0\n1,1\n2,2\n", f);
     fclose(f);
     CHECK(kc_measured_read(file, &m, err, sizeof err) == KC_OK);
-    CHECK(kc_compare(&sc, &m, 0.0, &c, err, sizeof err) == KC_ESCENE && strstr(err, "shorter"));
+    CHECK(kc_compare(&sc, &m, 0.0, NULL, &c, err, sizeof err) == KC_ESCENE && strstr(err, "shorter"));
     kc_comparison_free(&c);
     kc_measured_free(&m);
     remove(file);
