@@ -1001,7 +1001,7 @@ static int trk_stable(const trk *t)
 static int record_jump(kc_path *p, int kind, const kc_sample *before, const kc_sample *after)
 {
     if (p->n_jumps >= KC_MAX_JUMPS)
-        return KC_ENOCONV;
+        return KC_EJUMPS;
     if (p->n_jumps > 0) { /* the same jump again: a degenerate point the tracer cannot pass */
         const kc_jump *q = &p->jumps[p->n_jumps - 1];
         double d = fabs(q->lt - before->lt);

@@ -12,7 +12,8 @@
     X(KC_ENOMEM, 6, "out of memory")                                                              \
     X(KC_EINVARIANT, 7, "equilibrium invariant violated")                                         \
     X(KC_EIO, 8, "input/output error")                                                            \
-    X(KC_ESCENE, 9, "invalid scene")
+    X(KC_ESCENE, 9, "invalid scene")                                                               \
+    X(KC_EJUMPS, 10, "more jumps in one direction than a path records (KC_MAX_JUMPS = 16)")
 
 typedef enum {
 #define KC_STATUS_ENUM(name, code, text) name = code,

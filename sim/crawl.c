@@ -28,6 +28,9 @@ enum {
 #undef KC_EXIT_ENUM
 };
 
+/* Samples per reported path: a finer path.step would fill memory (10 GB at 1e-6 mm). */
+#define KC_PATH_MAX_SAMPLES 2e6
+
 static void usage(FILE *f)
 {
     fputs("usage:\n"
@@ -203,6 +206,15 @@ static int cmd_path(int argc, char **argv)
     if (want_path) {
         double t0 = kc_wall_time();
         st = kc_chain_init(&chain, seg, n);
+        double span = chain.lt_extended - chain.lt_contracted;
+        if (!st && step > 0 && span / step > KC_PATH_MAX_SAMPLES) {
+            char loc[600];
+            kc_scene_key_line(&sc, "path.step", loc, sizeof loc);
+            fprintf(stderr, "crawl: %s: path.step: %.6g mm gives %.3g samples per path over %.6g "
+                            "mm (allowed: >= %.3g mm, at most %.0f samples)\n",
+                    loc, step, span / step, span, span / KC_PATH_MAX_SAMPLES, KC_PATH_MAX_SAMPLES);
+            return EXIT_USAGE;
+        }
         if (!st && n == 2) {
             st = kc_cycle_trace(&chain, step, sc.path_min_jump, &paths[0], &paths[1], &cycle);
             r.cycle = &cycle;
