@@ -40,8 +40,8 @@ int kc_holder(const kc_shape *s, double pipe_radius);
 /* Ideal gait update (engine "analytic") as the lengths move linearly from l0 to l1 (mm):
  * the tips of the holding group keep their world position, or, when no tip touches, the
  * centre of mass and the rotation stay put. Where the holder changes within the move, the
- * change is located by bisection (to 1e-9 of the move), so the result does not depend on
- * the time step. Updates the rigid pose x_com (mm) and theta (rad); *holder gets the
+ * change is located by bisection (to 1e-9 of the move), so the result depends on the time
+ * step only through the straight line l0 -> l1 standing in for the equilibrium path. Updates the rigid pose x_com (mm) and theta (rad); *holder gets the
  * holder at l1. s0 and s1 are the shapes at l0 and l1 (kc_robot_shape). */
 void kc_ideal_advance(const kc_robot *r, const double *l0, const double *l1, const kc_shape *s0,
                       const kc_shape *s1, double pipe_radius, double *x_com, double *theta,
