@@ -306,6 +306,21 @@ static double hold_tol(const setup *s)
     return 1e-3 * 2.0 * (s->lt_max - s->lt_min) / s->sc->drive_cycle_time;
 }
 
+/* The share of a step during which a tip presses on the wall, its interference moving
+ * linearly from d0 to d1 (mm): the slip of a tip that reaches or leaves the wall within the
+ * step counts only for that share (else it would add up to a step's worth of sliding at each
+ * contact change, an error of order dt). */
+static double contact_share(double d0, double d1)
+{
+    if (d0 > 0.0 && d1 > 0.0)
+        return 1.0;
+    if (d0 > 0.0)
+        return d0 / (d0 - d1);
+    if (d1 > 0.0)
+        return d1 / (d1 - d0);
+    return 0.0;
+}
+
 /* Advance the engine from frame a to frame b over dt. */
 static int engine_step(const setup *s, engine *e, const kc_frame *a, const kc_frame *b,
                        double dt, contacts *c)
@@ -321,16 +336,17 @@ static int engine_step(const setup *s, engine *e, const kc_frame *a, const kc_fr
         for (int t = 0; t < cur->n_tips; t++) {
             int g = cur->group[t];
             double depth = cur->radius[t] - s->pipe_radius;
-            if (depth <= 0.0)
+            double w = contact_share(prev->radius[t] - s->pipe_radius, depth);
+            if (w <= 0.0)
                 continue;
             c->contact[g] = 1;
             touching[g]++;
-            c->normal[g] += s->sc->foam_stiffness * depth;
+            c->normal[g] += s->sc->foam_stiffness * fmax(depth, 0.0);
             double vx = ((e->x + cur->x[t]) - (x0 + prev->x[t])) / dt;
             double da = remainder((e->theta + cur->angle[t]) - (th0 + prev->angle[t]), 2.0 * M_PI);
             double va = s->pipe_radius * da / dt;
-            c->slip[g] += fabs(vx);
-            c->slip_circ[g] += fabs(va);
+            c->slip[g] += w * fabs(vx);
+            c->slip_circ[g] += w * fabs(va);
         }
     } else {
         if (dt != e->dt)
@@ -360,8 +376,10 @@ static int engine_step(const setup *s, engine *e, const kc_frame *a, const kc_fr
             touching[g]++;
             c->normal[g] += ts.normal;
             c->friction[g] += ts.friction_axial;
-            c->slip[g] += fabs(ts.slip_axial);
-            c->slip_circ[g] += fabs(ts.slip_circ);
+            double w = contact_share(prev->radius[t] - s->pipe_radius,
+                                     cur->radius[t] - s->pipe_radius);
+            c->slip[g] += w * fabs(ts.slip_axial);
+            c->slip_circ[g] += w * fabs(ts.slip_circ);
             /* calm: sticking; under an axial load (gravity on an incline), with a margin */
             double cap = CALM_FRICTION_SHARE * s->sc->pipe_mu * ts.normal;
             if (fabs(ts.slip_axial) > tol || fabs(ts.slip_circ) > tol ||

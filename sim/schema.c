@@ -169,7 +169,7 @@ static const kc_schema_entry schema[] = {
     {.key = "drive.margin", .type = KC_TYPE_FLOAT, .unit = "mm", DEFAULT("1"),
      INTERVAL(0, 0, 1000, 0), .offset = SCENE(drive_margin),
      .doc = "default drive range beyond the two jumps"},
-    {.key = "drive.dt", .type = KC_TYPE_FLOAT, .unit = "s", DEFAULT("0.0005"),
+    {.key = "drive.dt", .type = KC_TYPE_FLOAT, .unit = "s", DEFAULT("0.001"),
      INTERVAL(1e-6, 0, 1, 0), .offset = SCENE(drive_dt),
      .doc = "fine time step: jumps (in ceil(snap_time / dt) steps, at least 10), contact changes and slip"},
     {.key = "drive.dt_max", .type = KC_TYPE_FLOAT, .unit = "s", DEFAULT("0.05"),

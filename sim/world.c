@@ -26,6 +26,12 @@
  *    it, the same 16 tips crept 5e-11 mm in 1 s and the solver reported no error. */
 #define WORLD_CFM 1e-9
 #define FRICTION_SLIP 1e-12
+/* Both are divided by the quasi-static inertia scale in use, and for robots lighter than
+ * MASS_REF (g) multiplied by MASS_REF / mass, so that the regularisation follows the inverse
+ * mass and the constraint problem keeps its conditioning (robots of 1 to 3 g otherwise gave
+ * many "LCP internal error" steps and an erratic slip). */
+#define MASS_REF 50.0
+
 /* Surface motion sign, found by test (tests/test_world.c, "surface motion"; the opposite sign
  * makes the robot move at -v): with the robot as the contact's body 1 and the static world
  * as body 2, ODE enforces (velocity of the robot at the contact point) . t_i = motion_i on a
@@ -34,9 +40,10 @@
 #define MOTION_SIGN (-1.0)
 #define QS_INERTIA KC_WORLD_QS_INERTIA
 #define QS_DT_REF 1e-3 /* s: below this step the quasi-static inertia scale shrinks with dt */
-/* ... but not below this: at 1e-7 (a graded step before a fold) ODE's LDLT factorisation
- * meets a zero pivot and aborts the process (assertion in dxLDLTRemove) */
-#define QS_INERTIA_MIN 1e-5
+/* ... but the scaled mass not below this (g): with 1e-7 of 70 g (a graded step before a
+ * fold) or 5e-8 kg (a 1 g robot at 5e-5 s), ODE's LDLT factorisation met a zero pivot and
+ * aborted the process (assertion in dxLDLTRemove) */
+#define QS_MASS_MIN 1e-3
 #define QS_ESCAPE_SPEED 10.0 /* mm/s: beyond the kinematic speeds, a quasi-static step is lost */
 
 typedef struct {
@@ -300,7 +307,7 @@ void kc_world_set_dt(kc_world *w, double dt)
     double kp = w->def.foam_k / MM, kd = w->def.foam_c / MM; /* N/m, N s/m */
     w->def.dt = dt;
     /* the restart from rest costs scale m v / dt: keep it at most QS_INERTIA m v / QS_DT_REF */
-    double scale = fmax(QS_INERTIA * fmin(1.0, dt / QS_DT_REF), QS_INERTIA_MIN);
+    double scale = fmin(1.0, fmax(QS_INERTIA * fmin(1.0, dt / QS_DT_REF), QS_MASS_MIN / w->def.mass));
     if (scale != w->qs_scale) {
         w->qs_scale = scale;
         w->mass_qs = w->mass;
@@ -394,8 +401,10 @@ static int attempt(kc_world *w, int qs)
     /* quasi-static: inertia scaled down; the regularisation (world CFM, friction slip) is
      * scaled with it, so that the constraint problem keeps its conditioning */
     dBodySetMass(w->body, qs ? &w->mass_qs : &w->mass);
-    dWorldSetCFM(w->world, qs ? WORLD_CFM / w->qs_scale : WORLD_CFM);
-    w->slip = qs ? FRICTION_SLIP / w->qs_scale : FRICTION_SLIP;
+    /* the regularisation follows the inverse mass in use (see MASS_REF) */
+    double inv = fmax(1.0, MASS_REF / d->mass) / (qs ? w->qs_scale : 1.0);
+    dWorldSetCFM(w->world, WORLD_CFM * inv);
+    w->slip = FRICTION_SLIP * inv;
     for (int k = 0; k < d->n_tips; k++)
         tip_contact(w, &w->tips[k], R);
     double m = d->mass * MM; /* kg */

@@ -50,8 +50,8 @@
  * touching, the real inertia moves the robot (on an incline it falls), and so it does when
  * the contacts cannot hold the load: a scaled-inertia step whose robot speed exceeds ten
  * times the fastest tip's relative speed plus 10 mm/s is redone with the real inertia.
- * For steps dt below 1 ms the factor shrinks with dt (KC_WORLD_QS_INERTIA dt / 1 ms, but at
- * least 1e-5: smaller ones make ODE's factorisation abort), so
+ * For steps dt below 1 ms the factor shrinks with dt (KC_WORLD_QS_INERTIA dt / 1 ms, but the
+ * scaled mass stays at least 1 mg: smaller ones made ODE's factorisation abort), so
  * that the restart force stays at most KC_WORLD_QS_INERTIA m v / 1 ms however fine the step
  * (without it, a 1e-5 s step at a fast drive cost 1 N of drag and let the anchors slip). */
 #define KC_WORLD_QS_INERTIA 1e-3

@@ -797,6 +797,8 @@ static void test_crawl_edges(void)
         {"incline +90", {"pipe.incline=90", "drive.cycles=2"}, 2},
         {"incline -90", {"pipe.incline=-90", "drive.cycles=2"}, 2},
         {"dynamic", {"dynamics=dynamic", "drive.cycles=2"}, 2},
+        /* a 1 g robot at fine steps once made ODE's factorisation abort (sim/world.c) */
+        {"mass 1 g, dt 5e-5 s", {"robot.mass=1", "drive.dt=5e-5", "drive.cycles=1"}, 3},
     };
     enum { N_ODE = sizeof ode / sizeof ode[0] };
     kc_run_result r[N_ODE];
@@ -807,7 +809,7 @@ static void test_crawl_edges(void)
             CHECKC(r[k].ode && r[k].n_cycles >= 1, "%s: engine", ode[k].name);
     }
     /* the ideal gait comes from the same kinematics whatever the contact keys */
-    for (int k = 3; k < N_ODE; k++)
+    for (int k = 3; k < 16; k++) /* (16 changes the step, so its ideal gait by round-off) */
         if (ok[k])
             CHECKC(r[k].gait_ideal == base.gait_ideal, "%s: ideal gait %.17g, not %.17g",
                    ode[k].name, r[k].gait_ideal, base.gait_ideal);
@@ -829,6 +831,9 @@ static void test_crawl_edges(void)
         if (ok[k])
             CHECKC(fabs(r[k].gait_mean / G - 1.0) < 0.05, "%s: gait %.6g", ode[k].name,
                    r[k].gait_mean);
+    if (ok[16]) /* 1 g at fine steps: as at the default step, within 1 % of the ideal gait */
+        CHECKC(fabs(r[16].gait_mean / G - 1.0) < 0.01 && r[16].ode_messages == 0,
+               "%s: gait %.6g, %ld ODE messages", ode[16].name, r[16].gait_mean, r[16].ode_messages);
     for (int k = 11; k <= 12; k++) /* quasi-static: the mass hardly matters (10 kg: +2 %) */
         if (ok[k])
             CHECKC(fabs(r[k].gait_mean / G - 1.0) < 0.05, "%s: gait %.6g", ode[k].name,
