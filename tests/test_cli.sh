@@ -355,8 +355,11 @@ check "sweep --json" jqt "$T/out" '.points == 2 and .failed == 0 and .grid[0].ke
 run compare "$PROTO" --measured "$SYN" --period 6.8 --json
 check "compare exits 0" is "$rc" 0
 check "compare JSON without nan" no_nan "$T/out"
-check "compare: 4 cycles, the synthetic gait, errors from the numbers" jqt "$T/out" '.cycles == 4 and
-    near(.gait.measured; 42.0555; 1e-3) and near(.gait.error; (.gait.simulated - .gait.measured) / .gait.measured; 1e-12)
+cp "$T/out" "$T/cmp.json"
+run run "$PROTO" --cycles 5 --set segments.1.lambda=0.63 --json   # the simulation the record was made from
+G=$(jq .gait.mean "$T/out")
+check "compare: 4 cycles, the record's gait, errors from the numbers" jqt "$T/cmp.json" '.cycles == 4 and
+    near(.gait.measured; '"$G"'; 1e-3 * '"$G"') and near(.gait.error; (.gait.simulated - .gait.measured) / .gait.measured; 1e-12)
     and (.per_cycle | length == 4) and (.profile.measured | length == 101) and .trajectory_rms > 1'
 run compare "$PROTO" --measured "$SYN" --period 6.8 --set segments.1.lambda=0.63 --json
 check "compare with the record's own design: no error" jqt "$T/out" '.trajectory_rms < 0.5 and (.gait.error | fabs) < 1e-3'
