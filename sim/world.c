@@ -44,6 +44,7 @@
  * fold) or 5e-8 kg (a 1 g robot at 5e-5 s), ODE's LDLT factorisation met a zero pivot and
  * aborted the process (assertion in dxLDLTRemove) */
 #define QS_MASS_MIN 1e-3
+#define RECENTER_M 1e-3 /* m: the body is moved back to x = 0 beyond this */
 #define QS_ESCAPE_SPEED 10.0 /* mm/s: beyond the kinematic speeds, a quasi-static step is lost */
 
 typedef struct {
@@ -66,6 +67,7 @@ struct kc_world {
     double soft_erp, soft_cfm; /* contact normal spring-damper for step dt */
     double force_x, torque_x;  /* N, N m: external load for the next step */
     double theta;              /* rad, continuous rotation about +x */
+    double x_shift;            /* m, how far the body was moved back to x = 0 (see step) */
     int bad_input;             /* an invalid set_tip/set_external since the last step */
     dMass mass, mass_qs;       /* the robot's inertia; scaled by qs_scale (quasi-static) */
     double qs_scale;           /* QS_INERTIA, smaller for steps below QS_DT_REF */
@@ -390,7 +392,7 @@ static void tip_result(kc_world *w, tip *t, const dReal *v, const dReal *om, con
         q[i] = t->pos[i] + w->def.dt * t->vel[i];
     rotate(p, R, q);
     for (int i = 0; i < 3; i++)
-        t->st.pos_world[i] = (x[i] + p[i]) / MM;
+        t->st.pos_world[i] = (x[i] + (i == 0 ? w->x_shift : 0.0) + p[i]) / MM;
 }
 
 /* One dWorldStep with the scaled (qs) or the real inertia; returns ODE's 1/0. */
@@ -462,6 +464,13 @@ int kc_world_step(kc_world *w)
     for (int k = 0; k < d->n_tips; k++)
         tip_result(w, &w->tips[k], v, om, x, R);
     w->theta += remainder(atan2(R[9], R[5]) - w->theta, TWO_PI);
+    /* keep the body near x = 0: the pipe is uniform along x, but the piston joint's anchor is
+     * at the origin, and its constraint rows get a lever arm as long as the distance crawled
+     * (after 300 prototype cycles, 11 m: LCP errors and a drifting gait) */
+    if (fabs(x[0]) > RECENTER_M) {
+        w->x_shift += x[0];
+        dBodySetPosition(w->body, 0, x[1], x[2]);
+    }
     dJointGroupEmpty(w->contacts);
     return ok ? KC_OK : KC_ENOMEM;
 }
@@ -471,7 +480,7 @@ int kc_world_step(kc_world *w)
 void kc_world_pose(const kc_world *w, double *x, double *theta)
 {
     if (x)
-        *x = dBodyGetPosition(w->body)[0] / MM;
+        *x = (dBodyGetPosition(w->body)[0] + w->x_shift) / MM;
     if (theta)
         *theta = w->theta;
 }

@@ -1,6 +1,6 @@
 /* Benchmark of the crawl: run time against error, for the time-step settings of both engines.
  *
- *   bench_run [SCENE] [--out FILE.csv] [--reps N] [--cycles N] [--quick]
+ *   bench_run [SCENE] [--out FILE.csv] [--reps N] [--cycles N] [--long N] [--quick]
  *
  * SCENE defaults to scenes/prototype.cfg. Every case runs the scene for --cycles cycles
  * (default: the scene's drive.cycles) with a few drive settings overridden:
@@ -20,6 +20,11 @@
  * interleaved round by round, so that all cases see the same machine load. The "speedup"
  * column is simulated robot time / wall time (the issue's target is 1000).
  *
+ * Long run (--long N, default 10000 cycles, 1000 with --quick, 0: none): the ODE engine at the
+ * scene's defaults for N cycles, once: wall time, the spread of the per-cycle gait over the
+ * cycles after the first (max - min) and its drift (mean of the last tenth of the cycles minus
+ * the mean of the first tenth), and the peak resident memory before and after (getrusage).
+ *
  * Output: a Markdown table on stdout (the scene defaults marked "default"), the same numbers
  * as CSV in --out (default bench_run.csv), written to FILE.tmp and renamed.
  * Exit status: 0 ok, 1 a run failed, 2 usage or scene error, 3 output error. */
@@ -27,6 +32,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <sys/resource.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -111,6 +117,52 @@ static double median(const double *v, int n, double *min)
     return n % 2 ? t[n / 2] : 0.5 * (t[n / 2 - 1] + t[n / 2]);
 }
 
+static long max_rss_kib(void)
+{
+    struct rusage u;
+    return getrusage(RUSAGE_SELF, &u) == 0 ? u.ru_maxrss : -1;
+}
+
+/* The ODE engine at the scene's defaults for n cycles: time, gait spread and drift, memory. */
+static int long_run(FILE *csv, int n)
+{
+    char s_cyc[32], err[1024];
+    snprintf(s_cyc, sizeof s_cyc, "drive.cycles=%d", n);
+    const char *sets[] = {"engine=ode", s_cyc};
+    static kc_scene sc;
+    if (kc_scene_load(&sc, scene_file, sets, 2, err, sizeof err)) {
+        fprintf(stderr, "bench_run: %s\n", err);
+        return EXIT_USAGE;
+    }
+    long rss0 = max_rss_kib();
+    kc_run_result r;
+    double t0 = kc_wall_time();
+    if (kc_run(&sc, NULL, &r, err, sizeof err)) {
+        fprintf(stderr, "bench_run: long run: %s\n", err);
+        return EXIT_RUN;
+    }
+    double wall = kc_wall_time() - t0, lo = INFINITY, hi = -INFINITY, a = 0.0, b = 0.0;
+    int tenth = n / 10 > 0 ? n / 10 : 1;
+    for (int k = 1; k < n; k++) {
+        lo = fmin(lo, r.cycle[k].gait);
+        hi = fmax(hi, r.cycle[k].gait);
+    }
+    for (int k = 0; k < tenth; k++) {
+        a += r.cycle[k].gait / tenth;
+        b += r.cycle[n - 1 - k].gait / tenth;
+    }
+    long rss1 = max_rss_kib();
+    printf("\nlong run: ode engine, %d cycles (%.0f s of robot time) in %.3f s (%.0f x real "
+           "time); per-cycle gait %.9f mm, spread over cycles 1..%d %.3g mm, drift (last tenth - "
+           "first tenth) %.3g mm; peak memory %ld -> %ld KiB (the per-cycle results: %zu KiB)\n",
+           n, r.cycle_time * n, wall, r.cycle_time * n / wall, r.gait_mean, n - 1,
+           n > 1 ? hi - lo : 0.0, b - a, rss0, rss1, (size_t)n * sizeof *r.cycle / 1024);
+    fprintf(csv, "# long run: %d cycles, %.6g s, spread %.3g mm, drift %.3g mm, rss %ld -> %ld KiB\n",
+            n, wall, n > 1 ? hi - lo : 0.0, b - a, rss0, rss1);
+    kc_run_free(&r);
+    return EXIT_OK;
+}
+
 static void errors_against(bench_case *c, const bench_case *ref)
 {
     c->e_gait = fabs(c->gait - ref->gait);
@@ -125,7 +177,7 @@ static void errors_against(bench_case *c, const bench_case *ref)
 int main(int argc, char **argv)
 {
     const char *out = "bench_run.csv";
-    int reps = 5, quick = 0;
+    int reps = 5, quick = 0, n_long = -1;
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--out") && i + 1 < argc)
             out = argv[++i];
@@ -135,6 +187,8 @@ int main(int argc, char **argv)
             n_cycles = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--quick"))
             quick = 1;
+        else if (!strcmp(argv[i], "--long") && i + 1 < argc)
+            n_long = atoi(argv[++i]);
         else if (argv[i][0] != '-')
             scene_file = argv[i];
         else {
@@ -230,6 +284,10 @@ int main(int argc, char **argv)
         fprintf(f, "# ratio ode/analytic whole run %.4g, engine stage %.4g\n", dode->med / dana->med,
                 dode->med_engine / dana->med_engine);
     }
+    if (n_long < 0)
+        n_long = quick ? 1000 : 10000;
+    if (n_long > 0 && long_run(f, n_long) != EXIT_OK)
+        return EXIT_RUN;
     if (fclose(f) || rename(tmp, out)) {
         perror(out);
         remove(tmp);
