@@ -178,9 +178,28 @@ static void test_cache(void)
     kc_run_cache_free(cache);
 }
 
+/* Many ODE cycles: the per-cycle gait does not drift as the robot crawls away from the
+ * origin (it did, by 2e-5 mm in 100 cycles, while the piston joint's anchor stayed behind). */
+static void test_ode_long(void)
+{
+    const char *s[] = {"drive.cycles=100"};
+    kc_run_result r;
+    CHECK(run(s, 1, NULL, &r) == KC_OK);
+    double lo = INFINITY, hi = -INFINITY;
+    for (int k = 1; k < r.n_cycles; k++) {
+        lo = fmin(lo, r.cycle[k].gait);
+        hi = fmax(hi, r.cycle[k].gait);
+    }
+    printf("100 ode cycles: per-cycle gait spread %.3g mm, %ld ODE messages\n", hi - lo,
+           r.ode_messages);
+    CHECK(hi - lo < 2e-6);
+    kc_run_free(&r);
+}
+
 int main(void)
 {
     test_cache();
+    test_ode_long();
     test_no_ode();
     check_com_still("analytic");
     check_com_still("ode");
