@@ -45,6 +45,7 @@
  * aborted the process (assertion in dxLDLTRemove) */
 #define QS_MASS_MIN 1e-3
 #define RECENTER_M 1e-3 /* m: the body is moved back to x = 0 beyond this */
+#define RETRY_BOOST 100.0 /* regularisation of a step retried after an LCP message */
 #define QS_ESCAPE_SPEED 10.0 /* mm/s: beyond the kinematic speeds, a quasi-static step is lost */
 
 typedef struct {
@@ -396,7 +397,7 @@ static void tip_result(kc_world *w, tip *t, const dReal *v, const dReal *om, con
 }
 
 /* One dWorldStep with the scaled (qs) or the real inertia; returns ODE's 1/0. */
-static int attempt(kc_world *w, int qs)
+static int attempt(kc_world *w, int qs, double boost)
 {
     const kc_world_def *d = &w->def;
     const dReal *R = dBodyGetRotation(w->body);
@@ -404,7 +405,7 @@ static int attempt(kc_world *w, int qs)
      * scaled with it, so that the constraint problem keeps its conditioning */
     dBodySetMass(w->body, qs ? &w->mass_qs : &w->mass);
     /* the regularisation follows the inverse mass in use (see MASS_REF) */
-    double inv = fmax(1.0, MASS_REF / d->mass) / (qs ? w->qs_scale : 1.0);
+    double inv = boost * fmax(1.0, MASS_REF / d->mass) / (qs ? w->qs_scale : 1.0);
     dWorldSetCFM(w->world, WORLD_CFM * inv);
     w->slip = FRICTION_SLIP * inv;
     for (int k = 0; k < d->n_tips; k++)
@@ -436,11 +437,25 @@ int kc_world_step(kc_world *w)
         touching += hypot(t->pos[1], t->pos[2]) > d->pipe_radius * MM;
         vkin = fmax(vkin, sqrt(t->vel[0] * t->vel[0] + t->vel[1] * t->vel[1] + t->vel[2] * t->vel[2]) / MM);
     }
-    dVector3 x0;
+    dVector3 x0, v0, w0;
     dQuaternion q0;
     memcpy(x0, dBodyGetPosition(w->body), sizeof x0);
     memcpy(q0, dBodyGetQuaternion(w->body), sizeof q0);
-    int qs = d->quasi_static && touching > 0, ok = attempt(w, qs);
+    memcpy(v0, dBodyGetLinearVel(w->body), sizeof v0);
+    memcpy(w0, dBodyGetAngularVel(w->body), sizeof w0);
+    long msg0 = ode_messages;
+    int qs = d->quasi_static && touching > 0, ok = attempt(w, qs, 1.0);
+    if (ok && ode_messages > msg0) {
+        /* the Dantzig solver met a degenerate problem and took a best guess (once in about
+         * 200 prototype cycles; a rare step then slipped by a millimetre): the same step
+         * again with RETRY_BOOST times the regularisation */
+        dJointGroupEmpty(w->contacts);
+        dBodySetPosition(w->body, x0[0], x0[1], x0[2]);
+        dBodySetQuaternion(w->body, q0);
+        dBodySetLinearVel(w->body, v0[0], v0[1], v0[2]);
+        dBodySetAngularVel(w->body, w0[0], w0[1], w0[2]);
+        ok = attempt(w, qs, RETRY_BOOST);
+    }
     if (ok && qs) {
         /* the contacts cannot hold the load (e.g. gravity on an incline): quasi-static
          * equilibrium is lost and the scaled inertia would let the robot fly off; redo the
@@ -453,7 +468,7 @@ int kc_world_step(kc_world *w)
             dBodySetQuaternion(w->body, q0);
             dBodySetLinearVel(w->body, 0, 0, 0);
             dBodySetAngularVel(w->body, 0, 0, 0);
-            ok = attempt(w, 0);
+            ok = attempt(w, 0, 1.0);
         }
     }
     w->force_x = w->torque_x = 0;
