@@ -389,3 +389,30 @@ void kc_comparison_free(kc_comparison *c)
     kc_run_free(&c->run);
     c->gait = NULL;
 }
+
+int kc_comparison_align(const kc_measured *m, const kc_comparison *c, kc_aligned *a)
+{
+    a->t = malloc((size_t)m->n * sizeof *a->t);
+    a->x = malloc((size_t)m->n * sizeof *a->x);
+    a->x_sim = malloc((size_t)(c->sim_n > 0 ? c->sim_n : 1) * sizeof *a->x_sim);
+    if (!a->t || !a->x || !a->x_sim) {
+        kc_aligned_free(a);
+        return KC_ENOMEM;
+    }
+    double t0 = m->t[0] + c->offset, x0 = interp(m->t, m->head, m->n, t0);
+    for (int k = 0; k < m->n; k++) {
+        a->t[k] = m->t[k] - t0;
+        a->x[k] = a->t[k] < 0 ? NAN : m->head[k] - x0;
+    }
+    for (int k = 0; k < c->sim_n; k++)
+        a->x_sim[k] = c->sim_head[k] - c->sim_head[0];
+    return KC_OK;
+}
+
+void kc_aligned_free(kc_aligned *a)
+{
+    free(a->t);
+    free(a->x);
+    free(a->x_sim);
+    a->t = a->x = a->x_sim = NULL;
+}

@@ -56,4 +56,13 @@ int kc_compare(const kc_scene *sc, const kc_measured *m, double period, kc_run_c
                kc_comparison *c, char *err, size_t n);
 void kc_comparison_free(kc_comparison *c);
 
+/* Both head trajectories from the start of the first aligned cycle, for a plot: t[k] =
+ * m->t[k] - (m->t[0] + c->offset) and x[k] the head advance since then (NAN before it), and
+ * x_sim[k] the simulated head advance at c->sim_t[k]. KC_ENOMEM (all NULL) if out of memory. */
+typedef struct {
+    double *t, *x, *x_sim; /* s, mm (m->n), mm (c->sim_n) */
+} kc_aligned;
+int kc_comparison_align(const kc_measured *m, const kc_comparison *c, kc_aligned *a);
+void kc_aligned_free(kc_aligned *a);
+
 #endif

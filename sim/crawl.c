@@ -496,13 +496,6 @@ static double period_arg(const char *cmd, const char *s)
     return v;
 }
 
-static json_t *sim_meas(double sim, double meas)
-{
-    return json_pack("{s:o, s:o, s:o}", "simulated", kc_json_num(sim), "measured",
-                     kc_json_num(meas), "error",
-                     kc_json_num(meas != 0 ? (sim - meas) / meas : NAN));
-}
-
 static int cmd_compare(int argc, char **argv)
 {
     cmd_args a;
@@ -540,77 +533,20 @@ static int cmd_compare(int argc, char **argv)
         kc_comparison_free(&c);
         return st == KC_ESCENE ? EXIT_USAGE : EXIT_SOLVER;
     }
-    double dur = m.t[m.n - 1] - m.t[0];
     int rc = EXIT_OK;
-    if (a.plot) { /* both from a cycle start: the measured record shifted by its offset */
-        double t0 = m.t[0] + c.offset, *tm = malloc((size_t)m.n * sizeof *tm),
-               *xm = malloc((size_t)m.n * sizeof *xm), x0 = NAN, *xs = malloc((size_t)c.sim_n * sizeof *xs);
-        for (int k = 0; tm && xm && k < m.n; k++) {
-            if (isnan(x0) && m.t[k] >= t0)
-                x0 = m.head[k];
-            tm[k] = m.t[k] - t0;
-        }
-        for (int k = 0; tm && xm && k < m.n; k++)
-            xm[k] = tm[k] < 0 ? NAN : m.head[k] - x0;
-        for (int k = 0; xs && k < c.sim_n; k++)
-            xs[k] = c.sim_head[k] - c.sim_head[0];
-        if (!tm || !xm || !xs ||
-            kc_plot_compare(a.plot, c.sim_t, xs, c.sim_n, tm, xm, m.n, err, sizeof err)) {
-            fprintf(stderr, "crawl: %s\n", tm && xm && xs ? err : "out of memory");
+    if (a.plot) {
+        kc_aligned al;
+        if (kc_comparison_align(&m, &c, &al) ||
+            kc_plot_compare(a.plot, c.sim_t, al.x_sim, c.sim_n, al.t, al.x, m.n, err, sizeof err)) {
+            fprintf(stderr, "crawl: %s\n", al.t ? err : "out of memory");
             rc = EXIT_SOLVER;
         }
-        free(tm);
-        free(xm);
-        free(xs);
+        kc_aligned_free(&al);
     }
-    if (rc) {
-    } else if (a.json) {
-        json_t *doc = json_pack("{s:s, s:s, s:i, s:o}", "scene", sc.file, "measured_file",
-                                a.measured, "samples", m.n, "duration", kc_json_num(dur));
-        json_object_set_new(doc, "period", kc_json_num(c.period));
-        json_object_set_new(doc, "period_source", json_string(c.period_source));
-        json_object_set_new(doc, "offset", kc_json_num(c.offset));
-        json_object_set_new(doc, "cycles", json_integer(c.n_cycles));
-        json_object_set_new(doc, "gait", sim_meas(c.sim_gait, c.gait_mean));
-        json_object_set_new(doc, "speed", sim_meas(c.sim_speed, c.speed));
-        json_object_set_new(doc, "cycle_time", sim_meas(c.sim_cycle_time, c.period));
-        json_object_set_new(doc, "trajectory_rms", kc_json_num(c.trajectory_rms));
-        json_t *per = json_array();
-        for (int k = 0; k < c.n_cycles; k++)
-            json_array_append_new(
-                per, json_pack("{s:i, s:o, s:o, s:o}", "cycle", k, "start",
-                               kc_json_num(m.t[0] + c.offset + k * c.period), "measured",
-                               kc_json_num(c.gait[k]), "simulated",
-                               kc_json_num(k < c.run.n_cycles ? c.run.cycle[k].gait : NAN)));
-        json_object_set_new(doc, "per_cycle", per);
-        json_t *ph = json_array(), *pm = json_array(), *ps = json_array();
-        for (int j = 0; j <= KC_COMPARE_PHASES; j++) {
-            json_array_append_new(ph, kc_json_num((double)j / KC_COMPARE_PHASES));
-            json_array_append_new(pm, kc_json_num(c.profile[j]));
-            json_array_append_new(ps, kc_json_num(c.sim_profile[j]));
-        }
-        json_object_set_new(doc, "profile", json_pack("{s:o, s:o, s:o}", "phase", ph, "measured",
-                                                      pm, "simulated", ps));
-        print_json(doc);
-    } else {
-        printf("kresling-crawl compare: %s against %s (%d samples over %.4g s)\n", sc.file,
-               a.measured, m.n, dur);
-        printf("cycle time %.6g s (%s); %d full cycles from %.4g s after the first sample "
-               "(aligned with the simulation)\n\n", c.period, c.period_source, c.n_cycles,
-               c.offset);
-        printf("  %-16s %12s %12s %9s\n", "", "simulated", "measured", "error");
-        printf("  %-16s %12.4f %12.4f %+8.1f%%\n", "gait (mm)", c.sim_gait, c.gait_mean,
-               100.0 * (c.sim_gait - c.gait_mean) / c.gait_mean);
-        printf("  %-16s %12.4f %12.4f %+8.1f%%\n", "speed (mm/s)", c.sim_speed, c.speed,
-               100.0 * (c.sim_speed - c.speed) / c.speed);
-        printf("  %-16s %12.4f %12.4f %+8.1f%%\n", "cycle time (s)", c.sim_cycle_time, c.period,
-               100.0 * (c.sim_cycle_time - c.period) / c.period);
-        printf("  gait per cycle (mm), measured / simulated:");
-        for (int k = 0; k < c.n_cycles; k++)
-            printf(" %.3f/%.3f", c.gait[k], k < c.run.n_cycles ? c.run.cycle[k].gait : NAN);
-        printf("\n  trajectory RMS (head advance within a cycle, over cycles and phases): %.4f mm\n",
-               c.trajectory_rms);
-    }
+    if (!rc && a.json)
+        print_json(kc_compare_json(&sc, a.measured, &m, &c));
+    else if (!rc)
+        kc_compare_text(&sc, a.measured, &m, &c, stdout);
     kc_measured_free(&m);
     kc_comparison_free(&c);
     return rc;
@@ -667,46 +603,11 @@ static int cmd_fit(int argc, char **argv)
             rc = EXIT_SOLVER;
         }
     }
-    if (a.json) {
-        json_t *doc = json_pack("{s:s, s:s}", "scene", a.scene, "target",
-                                a.measured ? a.measured : "measured summary of the scene");
-        json_t *ps = json_array();
-        for (int i = 0; i < r.n_free; i++) {
-            const kc_fit_param *q = &r.p[i];
-            json_array_append_new(
-                ps, json_pack("{s:s, s:o, s:o, s:o, s:o, s:o, s:o, s:b, s:s}", "key", q->key,
-                              "initial", kc_json_num(q->initial), "value",
-                              kc_json_num(q->value), "lo", kc_json_num(q->lo), "hi",
-                              kc_json_num(q->hi), "std_error",
-                              kc_json_num(q->std_error), "sensitivity",
-                              kc_json_num(q->sensitivity), "identifiable", q->identifiable,
-                              "why", q->why));
-        }
-        json_object_set_new(doc, "parameters", ps);
-        json_object_set_new(doc, "residuals", json_integer(r.n_residuals));
-        json_object_set_new(doc, "ssr_initial", kc_json_num(r.ssr0));
-        json_object_set_new(doc, "ssr", kc_json_num(r.ssr));
-        json_object_set_new(doc, "rms", kc_json_num(r.rms));
-        json_object_set_new(doc, "iterations", json_integer(r.iterations));
-        json_object_set_new(doc, "evaluations", json_integer(r.evaluations));
-        json_object_set_new(doc, "stop", json_string(r.stop));
-        json_object_set_new(doc, "out", a.out && !rc ? json_string(a.out) : json_null());
-        print_json(doc);
-    } else {
-        printf("kresling-crawl fit: %s to %s; %d residuals (mm), %d iterations, %d simulations "
-               "(%s)\n", a.scene, a.measured ? a.measured : "the scene's measured values",
-               r.n_residuals, r.iterations, r.evaluations, r.stop);
-        printf("  residual RMS %.6g mm (initially %.6g mm)\n", r.rms, sqrt(r.ssr0 / r.n_residuals));
-        for (int i = 0; i < r.n_free; i++) {
-            const kc_fit_param *q = &r.p[i];
-            printf("  %-24s %.10g (from %.10g, in [%.6g, %.6g]) +- %.3g: %s%s%s\n", q->key,
-                   q->value, q->initial, q->lo, q->hi, q->std_error,
-                   q->identifiable ? "identifiable" : "NOT identifiable", q->why[0] ? ": " : "",
-                   q->why);
-        }
-        if (a.out && !rc)
-            printf("  fitted scene written to %s\n", a.out);
-    }
+    const char *target = a.measured ? a.measured : NULL, *out = a.out && !rc ? a.out : NULL;
+    if (a.json)
+        print_json(kc_fit_json(a.scene, target, &r, out));
+    else
+        kc_fit_text(a.scene, target, &r, out, stdout);
     return rc;
 }
 

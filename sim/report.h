@@ -64,6 +64,20 @@ void kc_run_text(const kc_scene *sc, const kc_run_result *r, FILE *f);
 int kc_write_cycles_csv(const kc_scene *sc, const kc_run_result *r, const char *file, char *err,
                         size_t errlen);
 
+/* Outputs of `crawl compare` and `crawl fit` (fields in README "Design studies"). measured:
+ * the record's file name; target: the record's file name, or NULL for the scene's measured
+ * values; out: the fitted scene written, or NULL. */
+#include "sim/compare.h"
+#include "sim/fit.h"
+json_t *kc_compare_json(const kc_scene *sc, const char *measured, const kc_measured *m,
+                        const kc_comparison *c);
+void kc_compare_text(const kc_scene *sc, const char *measured, const kc_measured *m,
+                     const kc_comparison *c, FILE *f);
+json_t *kc_fit_json(const char *scene, const char *target, const kc_fit_result *r,
+                    const char *out);
+void kc_fit_text(const char *scene, const char *target, const kc_fit_result *r, const char *out,
+                 FILE *f);
+
 /* Atomic output: open a temporary file beside `file`; commit renames it into place, abort
  * removes it. */
 typedef struct {
