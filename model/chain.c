@@ -133,6 +133,22 @@ static double seg_inverse(const kc_segment *s, int k, double F)
     return root_bracketed(inv_fn, &ctx, a, b);
 }
 
+/* One safeguarded Newton step for a root bracketed by [lo, hi] (f_lo: the sign side of lo):
+ * x with value f and slope fp narrows the bracket; *xn is the Newton step, or the bisection
+ * when that leaves the bracket. Returns 1 when converged (step below 2 eps, or onto an end). */
+static int newton_step(double x, double f, double fp, double f_lo, double *lo, double *hi,
+                       double *xn)
+{
+    if ((f < 0.0) == (f_lo < 0.0))
+        *lo = x;
+    else
+        *hi = x;
+    *xn = x - f / fp;
+    if (!(*xn > fmin(*lo, *hi) && *xn < fmax(*lo, *hi)))
+        *xn = 0.5 * (*lo + *hi);
+    return fabs(*xn - x) <= 2.0 * DBL_EPSILON * fabs(x) || *xn == *lo || *xn == *hi;
+}
+
 /* K E'(l) = F on [lo, hi], where K E' - F changes sign (f_lo: its value at lo): Newton with
  * the analytic stiffness from x, bisection whenever a step leaves the bracket; to 2 eps.
  * One energy evaluation per iteration (E' and E'' together), 3 to 5 from a near start. */
@@ -145,14 +161,8 @@ static double root_newton(const kc_segment *s, double F, double lo, double f_lo,
         double f = s->p.K * dE - F, fp = s->p.K * d2E;
         if (f == 0.0 || !isfinite(f))
             return f == 0.0 ? x : root_bracketed(inv_fn, &(inv_ctx){s, F}, lo, hi);
-        if ((f < 0.0) == (f_lo < 0.0))
-            lo = x;
-        else
-            hi = x;
-        double xn = x - f / fp;
-        if (!(xn > fmin(lo, hi) && xn < fmax(lo, hi)))
-            xn = 0.5 * (lo + hi);
-        if (fabs(xn - x) <= 2.0 * DBL_EPSILON * fabs(x) || xn == lo || xn == hi)
+        double xn;
+        if (newton_step(x, f, fp, f_lo, &lo, &hi, &xn))
             return xn;
         x = xn;
     }
@@ -1092,18 +1102,11 @@ static double lt_newton(trk *t, lt_ctx *x, double lo, double f_lo, double hi, do
             return s;
         if (!isfinite(f))
             return root_bracketed(lt_fn, x, lo, hi);
-        if ((f < 0.0) == (f_lo < 0.0))
-            lo = s;
-        else
-            hi = s;
-        double sum = 0.0;
+        double sum = 0.0, sn;
         for (int i = 0; i < c->n; i++)
             if (!t->stop[i] && i != L)
                 sum += 1.0 / seg_h(&c->seg[i], t->l[i]);
-        double sn = s - f / (1.0 + seg_h(&c->seg[L], s) * sum);
-        if (!(sn > fmin(lo, hi) && sn < fmax(lo, hi)))
-            sn = 0.5 * (lo + hi);
-        if (fabs(sn - s) <= 2.0 * DBL_EPSILON * fabs(s) || sn == lo || sn == hi)
+        if (newton_step(s, f, 1.0 + seg_h(&c->seg[L], s) * sum, f_lo, &lo, &hi, &sn))
             return sn;
         s = sn;
     }
