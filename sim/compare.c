@@ -179,66 +179,6 @@ static void cycle_profile(const double *t, const double *x, int n, double t0, do
         out[j] = interp(t, x, n, t0 + T * j / KC_COMPARE_PHASES) - x0;
 }
 
-/* The head trajectory of a trace written by kc_run (columns t_s and head_mm, found by name),
- * with a first point at t = 0 where the head starts. */
-static int trace_head(FILE *trace, double **tp, double **xp, int *np)
-{
-    char *line = NULL;
-    size_t cap_line = 0;
-    int ct = -1, ch = -1, n = 0, cap = 0, st = KC_OK;
-    double *t = NULL, *x = NULL;
-    rewind(trace);
-    if (getline(&line, &cap_line, trace) > 0) {
-        line[strcspn(line, "\r\n")] = '\0';
-        char *field[MAX_FIELDS];
-        int nf = split(line, field);
-        for (int i = 0; i < nf; i++) {
-            if (!strcmp(field[i], "t_s"))
-                ct = i;
-            if (!strcmp(field[i], "head_mm"))
-                ch = i;
-        }
-    }
-    if (ct < 0 || ch < 0)
-        st = KC_EINVARIANT;
-    while (!st && getline(&line, &cap_line, trace) > 0) {
-        char *field[MAX_FIELDS];
-        int nf = split(line, field);
-        if (nf <= ct || nf <= ch)
-            continue;
-        if (n + 1 >= cap) {
-            cap = cap ? 2 * cap : 4096;
-            double *a = realloc(t, (size_t)cap * sizeof *a);
-            if (a)
-                t = a;
-            double *b = a ? realloc(x, (size_t)cap * sizeof *b) : NULL;
-            if (b)
-                x = b;
-            if (!b) {
-                st = KC_ENOMEM;
-                break;
-            }
-        }
-        if (n == 0) /* the state before the first step: t = 0 (its position follows) */
-            t[n++] = 0.0;
-        t[n] = strtod(field[ct], NULL);
-        x[n++] = strtod(field[ch], NULL);
-    }
-    free(line);
-    if (!st && n < 2)
-        st = KC_EINVARIANT;
-    if (st) {
-        free(t);
-        free(x);
-        return st;
-    }
-    x[0] = x[1]; /* the first step is short against a cycle */
-    *tp = t;
-    *xp = x;
-    *np = n;
-    return KC_OK;
-}
-
 /* The period of the head motion: the lag (between lo and hi, s) of the largest normalised
  * autocorrelation of the head velocity, resampled uniformly. NAN if the record is too short. */
 static double detect_period(const kc_measured *m, double lo, double hi)
@@ -315,13 +255,14 @@ int kc_compare(const kc_scene *sc0, const kc_measured *m, double period, kc_run_
     FILE *trace = tmpfile();
     int st = trace ? kc_run_cached(sc, trace, cache, &c->run, err, n) : KC_ENOMEM;
     if (!st)
-        st = trace_head(trace, &c->sim_t, &c->sim_head, &c->sim_n);
+        st = kc_trace_read(trace, &c->sim, err, n);
     if (trace)
         fclose(trace);
-    if (!st) { /* the mean simulated cycle */
+    if (!st) { /* the mean simulated cycle (the head starts where the first step ends) */
         double start = 0.0, q[KC_COMPARE_PHASES + 1];
+        int ns = (int)c->sim.n;
         for (int k = 0; k < c->run.n_cycles; k++) {
-            cycle_profile(c->sim_t, c->sim_head, c->sim_n, start, c->run.cycle[k].time, q);
+            cycle_profile(c->sim.t, c->sim.head, ns, start, c->run.cycle[k].time, q);
             for (int j = 0; j <= KC_COMPARE_PHASES; j++)
                 c->sim_profile[j] += q[j] / c->run.n_cycles;
             start += c->run.cycle[k].time;
@@ -383,9 +324,7 @@ int kc_compare(const kc_scene *sc0, const kc_measured *m, double period, kc_run_
 void kc_comparison_free(kc_comparison *c)
 {
     free(c->gait);
-    free(c->sim_t);
-    free(c->sim_head);
-    c->sim_t = c->sim_head = NULL;
+    kc_trace_free(&c->sim);
     kc_run_free(&c->run);
     c->gait = NULL;
 }
@@ -394,7 +333,7 @@ int kc_comparison_align(const kc_measured *m, const kc_comparison *c, kc_aligned
 {
     a->t = malloc((size_t)m->n * sizeof *a->t);
     a->x = malloc((size_t)m->n * sizeof *a->x);
-    a->x_sim = malloc((size_t)(c->sim_n > 0 ? c->sim_n : 1) * sizeof *a->x_sim);
+    a->x_sim = malloc((size_t)(c->sim.n > 0 ? c->sim.n : 1) * sizeof *a->x_sim);
     if (!a->t || !a->x || !a->x_sim) {
         kc_aligned_free(a);
         return KC_ENOMEM;
@@ -404,8 +343,8 @@ int kc_comparison_align(const kc_measured *m, const kc_comparison *c, kc_aligned
         a->t[k] = m->t[k] - t0;
         a->x[k] = a->t[k] < 0 ? NAN : m->head[k] - x0;
     }
-    for (int k = 0; k < c->sim_n; k++)
-        a->x_sim[k] = c->sim_head[k] - c->sim_head[0];
+    for (long k = 0; k < c->sim.n; k++)
+        a->x_sim[k] = c->sim.head[k] - c->sim.head[0];
     return KC_OK;
 }
 

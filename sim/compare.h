@@ -45,8 +45,7 @@ typedef struct {
     double sim_gait, sim_speed, sim_cycle_time; /* mm, mm/s, s */
     double trajectory_rms;       /* mm, RMS over cycles and phases of measured - simulated */
     kc_run_result run;           /* the simulation (n_cycles cycles) */
-    int sim_n;                   /* the simulated head trajectory from its start: */
-    double *sim_t, *sim_head;    /* s, mm (sim_n points) */
+    kc_trace sim;                /* the simulation's trace (head and tail against time) */
 } kc_comparison;
 
 /* Simulate the scene for as many cycles as were measured (at least 1) and compare. period: s,
@@ -58,9 +57,9 @@ void kc_comparison_free(kc_comparison *c);
 
 /* Both head trajectories from the start of the first aligned cycle, for a plot: t[k] =
  * m->t[k] - (m->t[0] + c->offset) and x[k] the head advance since then (NAN before it), and
- * x_sim[k] the simulated head advance at c->sim_t[k]. KC_ENOMEM (all NULL) if out of memory. */
+ * x_sim[k] the simulated head advance at c->sim.t[k]. KC_ENOMEM (all NULL) if out of memory. */
 typedef struct {
-    double *t, *x, *x_sim; /* s, mm (m->n), mm (c->sim_n) */
+    double *t, *x, *x_sim; /* s, mm (m->n), mm (c->sim.n) */
 } kc_aligned;
 int kc_comparison_align(const kc_measured *m, const kc_comparison *c, kc_aligned *a);
 void kc_aligned_free(kc_aligned *a);

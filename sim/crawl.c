@@ -537,7 +537,8 @@ static int cmd_compare(int argc, char **argv)
     if (a.plot) {
         kc_aligned al;
         if (kc_comparison_align(&m, &c, &al) ||
-            kc_plot_compare(a.plot, c.sim_t, al.x_sim, c.sim_n, al.t, al.x, m.n, err, sizeof err)) {
+            kc_plot_compare(a.plot, c.sim.t, al.x_sim, (int)c.sim.n, al.t, al.x, m.n, err,
+                            sizeof err)) {
             fprintf(stderr, "crawl: %s\n", al.t ? err : "out of memory");
             rc = EXIT_SOLVER;
         }

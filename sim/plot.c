@@ -735,127 +735,16 @@ int kc_plot_path(const kc_report *r, const kc_chain *c, const char *file, char *
 
 /* ---------------------------------------------------------------- crawl run (6b) */
 
-typedef struct {
-    double *t, *tail, *head;
-    int *phase;
-    long n, cap;
-} trace_rows;
-
-static void trace_free(trace_rows *d)
-{
-    free(d->t);
-    free(d->tail);
-    free(d->head);
-    free(d->phase);
-}
-
-static int trace_push(trace_rows *d, double t, double tail, double head, int phase)
-{
-    if (d->n == d->cap) {
-        long cap = d->cap ? 2 * d->cap : 4096;
-        double *a = realloc(d->t, (size_t)cap * sizeof *a);
-        if (a)
-            d->t = a;
-        double *b = realloc(d->tail, (size_t)cap * sizeof *b);
-        if (b)
-            d->tail = b;
-        double *c = realloc(d->head, (size_t)cap * sizeof *c);
-        if (c)
-            d->head = c;
-        int *p = realloc(d->phase, (size_t)cap * sizeof *p);
-        if (p)
-            d->phase = p;
-        if (!a || !b || !c || !p)
-            return -1;
-        d->cap = cap;
-    }
-    d->t[d->n] = t;
-    d->tail[d->n] = tail;
-    d->head[d->n] = head;
-    d->phase[d->n] = phase;
-    d->n++;
-    return 0;
-}
-
-/* Read t_s, phase, tail_mm, head_mm (found by name in the header) of every trace row. */
-static int trace_read(FILE *f, trace_rows *d, char *err, size_t n)
-{
-    char *line = NULL;
-    size_t cap = 0;
-    int col[4] = {-1, -1, -1, -1}, st = KC_OK;
-    static const char *const want[4] = {"t_s", "phase", "tail_mm", "head_mm"};
-    rewind(f);
-    if (getline(&line, &cap, f) < 0) {
-        snprintf(err, n, "the trace is empty");
-        free(line);
-        return KC_EDOM;
-    }
-    line[strcspn(line, "\r\n")] = '\0';
-    int k = 0;
-    for (char *s = line, *e; s; s = e ? e + 1 : NULL, k++) {
-        e = strchr(s, ',');
-        if (e)
-            *e = '\0';
-        for (int j = 0; j < 4; j++)
-            if (!strcmp(s, want[j]))
-                col[j] = k;
-    }
-    for (int j = 0; j < 4; j++)
-        if (col[j] < 0) {
-            snprintf(err, n, "the trace has no %s column", want[j]);
-            free(line);
-            return KC_EDOM;
-        }
-    long row = 1;
-    while (!st && getline(&line, &cap, f) >= 0) {
-        row++;
-        double val[4] = {NAN, NAN, NAN, NAN};
-        int phase = -1;
-        k = 0;
-        for (char *s = line, *e; s; s = e ? e + 1 : NULL, k++) {
-            e = strchr(s, ',');
-            if (e)
-                *e = '\0';
-            s[strcspn(s, "\r\n")] = '\0';
-            for (int j = 0; j < 4; j++)
-                if (k == col[j]) {
-                    if (j == 1)
-                        phase = !strcmp(s, "I")     ? 0
-                                : !strcmp(s, "II")  ? 1
-                                : !strcmp(s, "III") ? 2
-                                : !strcmp(s, "IV")  ? 3
-                                                    : -1;
-                    else
-                        val[j] = strtod(s, NULL);
-                }
-        }
-        if (phase < 0 || !isfinite(val[0])) {
-            snprintf(err, n, "trace row %ld: no time or phase", row);
-            st = KC_EDOM;
-        } else if (trace_push(d, val[0], val[2], val[3], phase)) {
-            snprintf(err, n, "out of memory reading the trace");
-            st = KC_EIO;
-        }
-    }
-    free(line);
-    if (!st && d->n == 0) {
-        snprintf(err, n, "the trace has no rows");
-        st = KC_EDOM;
-    }
-    return st;
-}
-
 int kc_plot_run(const kc_scene *sc, const kc_run_result *r, FILE *trace, const char *file,
                 char *err, size_t n)
 {
     if (kc_plot_check(file, err, n))
         return KC_EDOM;
-    trace_rows d = {0};
+    kc_trace d;
     char why[256];
-    int st = trace_read(trace, &d, why, sizeof why);
+    int st = kc_trace_read(trace, &d, why, sizeof why);
     if (st) {
         snprintf(err, n, "%s: %s", file, why);
-        trace_free(&d);
         return st;
     }
     /* the first row is the end of the first step: the run starts at t = 0 */
@@ -870,7 +759,7 @@ int kc_plot_run(const kc_scene *sc, const kc_run_result *r, FILE *trace, const c
     if (t1 <= t0)
         t1 = t0 + 1.0;
     if ((st = plot_begin(file, 1500, 680, err, n))) {
-        trace_free(&d);
+        kc_trace_free(&d);
         return st;
     }
     char esc[600], title[800];
@@ -930,7 +819,7 @@ int kc_plot_run(const kc_scene *sc, const kc_run_result *r, FILE *trace, const c
     legend_add(&L, LG_BOX, "phase III: compress", C_PH3, 1, 1.0);
     legend_add(&L, LG_BOX, "phase IV: compress jump", C_PH4, 1, 1.0);
     legend_box(&L, vx1 + 0.012, 0.995, 0.88, 1);
-    trace_free(&d);
+    kc_trace_free(&d);
     return plot_end(err, n);
 }
 

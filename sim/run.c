@@ -414,16 +414,17 @@ static void trace_header(FILE *f, const setup *s)
     fprintf(f, "\n");
 }
 
+static const char *const phase_names[4] = {"I", "II", "III", "IV"};
+
 static void trace_row(FILE *f, const setup *s, double t, const kc_frame *fr, const engine *e,
                       const contacts *c)
 {
-    static const char *const names[4] = {"I", "II", "III", "IV"};
     const kc_shape *sh = &fr->shape;
     int n = s->sc->n_segments;
     double ra[KC_CHAIN_MAX] = {0};
     for (int k = 0; k < sh->n_tips; k++)
         ra[sh->group[k]] = fmax(ra[sh->group[k]], sh->radius[k]);
-    fprintf(f, "%.6f,%s,%.9g", t, names[fr->phase], fr->lt);
+    fprintf(f, "%.6f,%s,%.9g", t, phase_names[fr->phase], fr->lt);
     for (int i = 0; i < n; i++)
         fprintf(f, ",%.9g", fr->l[i]);
     for (int i = 0; i < n; i++)
@@ -433,6 +434,115 @@ static void trace_row(FILE *f, const setup *s, double t, const kc_frame *fr, con
         fprintf(f, ",%d,%.9g,%.9g,%.9g,%.9g", c->contact[i], c->normal[i], c->friction[i],
                 c->slip[i], c->slip_circ[i]);
     fprintf(f, "\n");
+}
+
+void kc_trace_free(kc_trace *d)
+{
+    free(d->t);
+    free(d->tail);
+    free(d->head);
+    free(d->phase);
+    memset(d, 0, sizeof *d);
+}
+
+/* *p to cap doubles; 0, or -1 (*p kept) when out of memory. */
+static int grow_doubles(double **p, long cap)
+{
+    double *q = realloc(*p, (size_t)cap * sizeof *q);
+    if (!q)
+        return -1;
+    *p = q;
+    return 0;
+}
+
+static int trace_push(kc_trace *d, long *capp, double t, double tail, double head, int phase)
+{
+    if (d->n == *capp) {
+        long cap = *capp ? 2 * *capp : 4096;
+        if (grow_doubles(&d->t, cap) || grow_doubles(&d->tail, cap) ||
+            grow_doubles(&d->head, cap))
+            return -1;
+        int *q = realloc(d->phase, (size_t)cap * sizeof *q);
+        if (!q)
+            return -1;
+        d->phase = q;
+        *capp = cap;
+    }
+    d->t[d->n] = t;
+    d->tail[d->n] = tail;
+    d->head[d->n] = head;
+    d->phase[d->n] = phase;
+    d->n++;
+    return 0;
+}
+
+int kc_trace_read(FILE *f, kc_trace *d, char *err, size_t n)
+{
+    char *line = NULL;
+    size_t cap = 0;
+    long rows_cap = 0;
+    memset(d, 0, sizeof *d);
+    int col[4] = {-1, -1, -1, -1}, st = KC_OK;
+    static const char *const want[4] = {"t_s", "phase", "tail_mm", "head_mm"};
+    rewind(f);
+    if (getline(&line, &cap, f) < 0) {
+        snprintf(err, n, "the trace is empty");
+        free(line);
+        return KC_EDOM;
+    }
+    line[strcspn(line, "\r\n")] = '\0';
+    int k = 0;
+    for (char *s = line, *e; s; s = e ? e + 1 : NULL, k++) {
+        e = strchr(s, ',');
+        if (e)
+            *e = '\0';
+        for (int j = 0; j < 4; j++)
+            if (!strcmp(s, want[j]))
+                col[j] = k;
+    }
+    for (int j = 0; j < 4; j++)
+        if (col[j] < 0) {
+            snprintf(err, n, "the trace has no %s column", want[j]);
+            free(line);
+            return KC_EDOM; /* nothing allocated yet */
+        }
+    long row = 1;
+    while (!st && getline(&line, &cap, f) >= 0) {
+        row++;
+        double val[4] = {NAN, NAN, NAN, NAN};
+        int phase = -1;
+        k = 0;
+        for (char *s = line, *e; s; s = e ? e + 1 : NULL, k++) {
+            e = strchr(s, ',');
+            if (e)
+                *e = '\0';
+            s[strcspn(s, "\r\n")] = '\0';
+            for (int j = 0; j < 4; j++)
+                if (k == col[j]) {
+                    if (j == 1) {
+                        for (int q = 0; q < 4; q++)
+                            if (!strcmp(s, phase_names[q]))
+                                phase = q;
+                    } else
+                        val[j] = strtod(s, NULL);
+                }
+        }
+        if (phase < 0 || !isfinite(val[0])) {
+            snprintf(err, n, "trace row %ld: no time or phase", row);
+            st = KC_EDOM;
+        } else if (trace_push(d, &rows_cap, val[0], val[2], val[3], phase)) {
+            snprintf(err, n, "out of memory reading the trace");
+            st = KC_ENOMEM;
+        }
+    }
+    free(line);
+    if (!st && d->n == 0) {
+        snprintf(err, n, "the trace has no rows");
+        st = KC_EDOM;
+    }
+    if (st)
+        kc_trace_free(d);
+    return st;
 }
 
 /* One engine through all cycles on its own kinematic sequence. */

@@ -93,6 +93,18 @@ int kc_run_cached(const kc_scene *sc, FILE *trace, kc_run_cache *cache, kc_run_r
                   char *err, size_t errlen);
 void kc_run_free(kc_run_result *r);
 
+/* The trace written by kc_run, read back (columns found by name in its header): per row the
+ * state at the end of a step. */
+typedef struct {
+    long n;
+    double *t, *tail, *head; /* s, mm, mm */
+    int *phase;              /* 0..3: I..IV */
+} kc_trace;
+/* KC_OK, or KC_EDOM (empty, a column missing, a row without time or phase) / KC_ENOMEM with
+ * the message in err; tr is then freed. */
+int kc_trace_read(FILE *f, kc_trace *tr, char *err, size_t n);
+void kc_trace_free(kc_trace *tr);
+
 /* Monotonic wall clock, s (for the stage timings). */
 double kc_wall_time(void);
 
