@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(kresling_crawl C)
+project(kresling_crawl VERSION 0.12.0 LANGUAGES C)
 
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)
@@ -39,6 +39,9 @@ endif()
 set(KC_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined,float-divide-by-zero
                   -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
 
+# The version, written here only: <kcrawl/version.h> in the build tree (sim/engine/version.h.in).
+configure_file(sim/engine/version.h.in ${CMAKE_BINARY_DIR}/include/kcrawl/version.h @ONLY)
+
 set(KC_MODEL_SOURCES model/status.c model/gsl_quiet.c model/roots.c model/kresling.c model/chain.c
                       model/descent.c model/tracker.c model/path.c model/cycle.c model/anchor.c
                       model/elastic.c model/gait.c model/snap.c)
@@ -59,7 +62,7 @@ set(KC_CLI_SOURCES sim/cli/crawl.c sim/cli/sweep_mpi.c)
 # is all of them (what the command-line tool and the tests link).
 function(kc_add_libs suffix)
   add_library(kc_model${suffix} STATIC ${KC_MODEL_SOURCES})
-  target_include_directories(kc_model${suffix} PUBLIC ${CMAKE_SOURCE_DIR})
+  target_include_directories(kc_model${suffix} PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/include)
   target_compile_options(kc_model${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
   target_link_libraries(kc_model${suffix} PUBLIC PkgConfig::GSL m)
   target_link_options(kc_model${suffix} INTERFACE ${ARGN})
