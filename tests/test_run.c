@@ -223,7 +223,9 @@ static void test_rigid_unchanged(void)
     CHECK(!r.coupled);
     CHECK_NEAR(r.cy.lt_max, 80.185908, 1e-6);
     CHECK_NEAR(r.cy.lt_min, 47.272583, 1e-6);
-    CHECK_REL(r.gait_mean, 36.2334, 1e-5);
+    /* no slip in a horizontal pipe: the ideal gait of the holder's kinematics (measured
+     * 6e-4 below at drive.dt = 1 ms, 5e-5 at 0.1 ms) */
+    CHECK_REL(r.gait_mean, r.gait_ideal, 1e-3);
     for (int g = 0; g < 2; g++) /* a rigid lever passes into the wall */
         CHECK(r.contact_radius_max[g] > 47.5 + 5.0);
     kc_run_free(&r);

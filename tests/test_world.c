@@ -227,9 +227,64 @@ static void test_tug_of_war(void)
     CHECK(fabs(a.slip_axial) < 1e-6);
     CHECK_NEAR(b.slip_axial, 2 * v, 1e-6);
     CHECK_REL(b.friction_axial, -MU * K_FOAM * db, QS_TOL);
-    /* the holder carries the slider's friction and the quasi-static restart m v / dt */
-    CHECK_REL(a.friction_axial, MU * K_FOAM * db + KC_WORLD_QS_INERTIA * MASS * 1e-3 * v * 1e-3 / DT, QS_TOL);
+    /* the holder carries the slider's friction and nothing else: the step starts at the
+     * holder's speed, so the scaled inertia asks no force (started at rest, every step cost
+     * KC_WORLD_QS_INERTIA m v / dt more, 2e-3 of it here) */
+    CHECK_REL(a.friction_axial, MU * K_FOAM * db, QS_TOL);
     CHECK_NEAR(pose_x(w), v * STEPS * DT, 1e-6);
+    kc_world_destroy(w);
+}
+
+/* A light grip on a fast tip (as an anchor touching down in a jump): nothing else acts, so the
+ * quasi-static robot follows the tip, however small its friction. Started at rest, every step
+ * re-accelerated the scaled inertia: KC_WORLD_QS_INERTIA m v / dt = 0.02 N here, four times
+ * the grip, and the tip slid. */
+static void test_light_grip_fast(void)
+{
+    const double v = 400.0, depth = 0.01; /* mm/s, mm: grip mu k depth = 5e-3 N */
+    kc_world_def d = base_def(1);
+    kc_world *w = make(&d);
+    kc_tip_state a = {0};
+    double drift = 0.0;
+    for (int i = 0; i < 20; i++) {
+        tip_polar(w, 0, 5.0 - v * i * DT, R_PIPE + depth, 0.0, -v, 0.0);
+        CHECK(kc_world_step(w) == KC_OK);
+        kc_world_tip_state(w, 0, &a);
+        drift = fmax(drift, fabs(a.pos_world[0] - 5.0));
+    }
+    printf("light grip, fast tip: drift %.3e mm, robot %.9g mm (expected %.9g)\n", drift,
+           pose_x(w), v * 20 * DT);
+    CHECK(a.contact && a.normal > 0.5 * K_FOAM * depth);
+    CHECK(drift < 1e-6);
+    CHECK_NEAR(pose_x(w), v * 20 * DT, 1e-6);
+    kc_world_destroy(w);
+}
+
+/* A tip lifting off early in a step does not carry the robot through that step: the robot
+ * moves with the tip while it grips and stays put once it has left (nothing else acts). */
+static void test_lift_off(void)
+{
+    const double v = 400.0, depth0 = 0.05, vr = -45.0; /* mm/s, mm, mm/s (radial) */
+    kc_world_def d = base_def(1);
+    kc_world *w = make(&d);
+    double x_prev = 0.0, moved_after = 0.0, moved_last = -1.0;
+    for (int i = 0; i < 10; i++) {
+        double t = i * DT, depth = depth0 + vr * t; /* leaves at t = 1.11 ms: 11 % into step 1 */
+        double p[3] = {5.0 - v * t, R_PIPE + depth, 0.0}, vel[3] = {-v, vr, 0.0};
+        kc_world_set_tip(w, 0, p, vel);
+        CHECK(kc_world_step(w) == KC_OK);
+        double x = pose_x(w);
+        if (i == 1)
+            moved_last = x - x_prev;
+        if (i >= 2)
+            moved_after = fmax(moved_after, fabs(x - x_prev));
+        x_prev = x;
+    }
+    printf("lift-off: robot moved %.6g mm in its first step, %.6g mm in the step it left in, "
+           "%.3g mm per step after\n", v * DT, moved_last, moved_after);
+    CHECK(moved_last >= 0 && moved_last < 0.2 * v * DT);
+    CHECK(moved_after < 1e-9);
+    CHECK_NEAR(x_prev, v * DT, 0.2 * v * DT); /* it followed the tip in the first step */
     kc_world_destroy(w);
 }
 
@@ -908,6 +963,8 @@ static const check_case cases[] = {
     CHECK_CASE(test_surface_motion_axial),
     CHECK_CASE(test_surface_motion_circ),
     CHECK_CASE(test_tug_of_war),
+    CHECK_CASE(test_light_grip_fast),
+    CHECK_CASE(test_lift_off),
     CHECK_CASE(test_no_contact),
     CHECK_CASE(test_incline_holds),
     CHECK_CASE(test_incline_slides),

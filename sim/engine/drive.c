@@ -92,6 +92,11 @@ static void load(const kc_drive *v, const double *p, kc_frame *f)
     }
 }
 
+static int is_snap(const kc_frame *f)
+{
+    return f->phase == KC_PHASE_II_STRETCH_JUMP || f->phase == KC_PHASE_IV_COMPRESS_JUMP;
+}
+
 /* The robot's shape and contact mask at the frame's lengths. */
 static int finish(const kc_drive *v, kc_frame *f)
 {
@@ -246,7 +251,14 @@ static int compute(kc_drive *v, kc_frame *f, kc_drive_rec *rec)
         f->cycle_end = 1;
         v->tau = 0.0;
     }
-    return finish(v, f);
+    int st = finish(v, f);
+    if (!st && is_snap(f) && v->n > 0) { /* a tip comes or goes within this snap frame */
+        uint64_t touch;
+        memcpy(&touch, &v->buf[v->n * v->stride - v->stride + F_TOUCH], sizeof touch);
+        if (touch != f->touch)
+            rec->fine_n = KC_DRIVE_SNAP_EVENT_STEPS;
+    }
+    return st;
 }
 
 /* Room for one more stored frame in (*buf, *cap) of v->stride doubles each. */
@@ -310,6 +322,9 @@ int kc_drive_fine(kc_drive *v, int *n)
     const kc_drive_def *d = &v->d;
     kc_frame end, f;
     load(v, v->buf + v->last * v->stride, &end);
+    double l0[KC_CHAIN_MAX]; /* a snap frame: the lengths at its start (the stored frame before) */
+    if (is_snap(&end))
+        memcpy(l0, v->buf + (v->last - 1) * v->stride + F_L, (size_t)v->chain_n * sizeof *l0);
     kc_tracker tr = rec->start; /* a copy: the drive's own tracker is further on */
     int st = KC_OK, m = rec->fine_n;
     long off = v->n_fine;
@@ -317,7 +332,14 @@ int kc_drive_fine(kc_drive *v, int *n)
     for (int k = 1; k <= m && !st; k++) {
         double u = end.jump_start ? 1.0 - (1.0 - (double)k / m) * (1.0 - (double)k / m)
                                   : (double)k / m; /* fraction of the step */
-        if (k < m) { /* interior points: exact states on the same branch (no jump inside) */
+        if (k < m && is_snap(&end)) { /* interior points of a snap: its straight line */
+            memset(&f, 0, sizeof f);
+            for (int i = 0; i < v->chain_n; i++)
+                f.l[i] = l0[i] + u * (end.l[i] - l0[i]);
+            f.lt = end.lt;
+            f.phase = end.phase;
+            st = finish(v, &f);
+        } else if (k < m) { /* interior points: exact states on the same branch (no jump inside) */
             memset(&f, 0, sizeof f);
             kc_path ev = {0};
             st = kc_tracker_move(&tr, drive_lt(d, rec->tau0 + end.dt * u), &ev);
@@ -343,6 +365,11 @@ int kc_drive_fine(kc_drive *v, int *n)
         v->n_fine = off;
     v->wall += kc_wall_time() - t0;
     return st;
+}
+
+int kc_drive_fine_count(const kc_drive *v)
+{
+    return v->rec[v->last].fine_n;
 }
 
 void kc_drive_fine_frame(const kc_drive *v, int k, kc_frame *f)

@@ -10,8 +10,9 @@
  *
  * Two resolutions: frames come at steps of at most dt (the coarse step); on demand, the step
  * that ended at the last frame is subdivided into equal steps of at most dt_fine
- * (kc_drive_fine), each an exact equilibrium state. Snap frames are always at the fine
- * resolution: snap_steps per jump.
+ * (kc_drive_fine), each an exact equilibrium state. Snap frames are at the fine resolution,
+ * snap_steps per jump; one within which a tip comes or goes is subdivided further
+ * (KC_DRIVE_SNAP_EVENT_STEPS, on the snap's straight line).
  *
  * The sequence of a cycle depends only on the equilibrium state it starts from, so a cycle is
  * computed once and replayed (with the subdivisions asked for so far) for as long as the next
@@ -26,6 +27,12 @@
 #include "sim/engine/limits.h"
 
 #define KC_DRIVE_JUMP_STEPS 8
+/* A snap frame within which a tip comes or goes is subdivided into this many equal steps
+ * (kc_drive_fine): where a touch-down or a lift-off falls inside a step, the step's contact
+ * set is the one at its start, so the event's timing errs by up to one step; on the prototype
+ * (snaps of 50 steps of 1 ms, tips moving up to 0.4 mm per step) the gait was 1.7 % too long
+ * unsubdivided, 0.18 % with 4 or 8 steps, 0.03 % with 16 or 32 (against drive.dt = 0.1 ms). */
+#define KC_DRIVE_SNAP_EVENT_STEPS 16
 #define KC_DRIVE_MAX_FRAMES KC_RUN_MAX_CYCLE_STEPS /* frames per cycle (kc_run checks first) */
 
 typedef struct {
@@ -100,12 +107,14 @@ void kc_drive_first(const kc_drive *v, kc_frame *f);
 int kc_drive_next(kc_drive *v, kc_frame *f);
 /* Subdivide the step that ended at the frame last returned by kc_drive_next into *n frames
  * (the last one is that frame), then read them with kc_drive_fine_frame(v, k, f), k < *n. A
- * snap frame or a step no longer than dt_fine gives itself. The step to a jump start is cut
- * into at least KC_DRIVE_JUMP_STEPS steps at drive times 1 - (1 - k/m)^2 of the step, so
- * that a square-root approach to a fold moves the lengths by equal amounts per step. KC_OK, KC_ENOMEM, or a tracker
- * failure. */
+ * snap frame without a tip coming or going, or a step no longer than dt_fine, gives itself.
+ * The step to a jump start is cut into at least KC_DRIVE_JUMP_STEPS steps at drive times
+ * 1 - (1 - k/m)^2 of the step, so that a square-root approach to a fold moves the lengths by
+ * equal amounts per step. KC_OK, KC_ENOMEM, or a tracker failure. */
 int kc_drive_fine(kc_drive *v, int *n);
 void kc_drive_fine_frame(const kc_drive *v, int k, kc_frame *f);
+/* The frames kc_drive_fine gives for the frame last returned (1: not subdivided). */
+int kc_drive_fine_count(const kc_drive *v);
 /* Restart a drive whose replayed cycle is its first one from the beginning, for another run
  * of the same kinematics: d must equal the drive's definition in content, with the same chain
  * and robot objects (the owner keeps them in place, sim/engine/run.c). Returns 1, or 0

@@ -408,9 +408,14 @@ static int engine_start(const setup *s, int ode, const kc_shape *sh, engine *e)
                       .n_tips = n_tips};
     int st;
     e->w = kc_world_create(&d, &st);
-    for (int j = 0; e->w && j < e->n_rim; j++)
+    /* groups: an anchor group moves with its segment, a rim with its plate (qs_start) */
+    for (int t = 0; e->w && t < sh->n_tips; t++)
+        kc_world_set_tip_group(e->w, t, sh->group[t]);
+    for (int j = 0; e->w && j < e->n_rim; j++) {
         kc_world_set_tip_surface(e->w, sh->n_tips + j, s->rim_mu[sh->rim_plate[j]], RIM_WALL_K,
                                  sc->foam_damping);
+        kc_world_set_tip_group(e->w, sh->n_tips + j, sh->n_tips + sh->rim_plate[j]);
+    }
     return e->w ? KC_OK : st;
 }
 
@@ -910,7 +915,9 @@ static int run_lane(const setup *s, int ode, const kc_observer *obs, int n_obs,
         }
         /* a coarse step is taken when it is calm: every touching tip sticks, nothing snaps,
          * no tip comes or goes; otherwise the step is subdivided to drive.dt */
-        int whole = !next->jump_start &&
+        int snap_event = (next->phase == KC_PHASE_II_STRETCH_JUMP ||
+                          next->phase == KC_PHASE_IV_COMPRESS_JUMP) && kc_drive_fine_count(&ln->drv) > 1;
+        int whole = !next->jump_start && !snap_event &&
                     (!merge || (calm && (next->phase == 0 || next->phase == 2) &&
                                 next->touch == prev->touch &&
                                 (prev->touch || (!s->axial_load && !(ode && s->lateral_load)))));

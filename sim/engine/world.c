@@ -72,8 +72,11 @@ typedef struct {
     double n[3];         /* contact normal, -radial: towards the axis */
     double et[3];        /* +theta at the point */
     double depth;        /* m, rho - R + preload */
+    double depth_end;    /* m, the same for the point at the step's end (pos + dt vel), with
+                            the body where it starts: > 0, the tip still presses then */
     double preload;      /* m, the depth the contact has with the point on the wall (set_tip_preload) */
     int radial;          /* the point is off the axis (n, et defined) */
+    int group;           /* points that move together (kc_world_set_tip_group) */
     double fdir[3];      /* world unit tangent: this step's first friction direction */
     double bound;        /* N, cone: the friction rows' bound, mu times the normal force
                             expected at the end of the step */
@@ -109,6 +112,7 @@ struct kc_world {
     double qs_scale;           /* QS_INERTIA, smaller for steps below QS_DT_REF */
     double slip;               /* friction slip of this step's contacts, m/s per N */
     int qs_now;                /* the scaled inertia is in use (this pass) */
+    double *hold;              /* N, n_tips: per group, the touching tips' friction bounds */
     kc_world_stats stats;
     tip tips[];
 };
@@ -272,7 +276,8 @@ kc_world *kc_world_create(const kc_world_def *d, int *status)
 {
     int st = def_valid(d) ? KC_OK : KC_EDOM;
     kc_world *w = NULL;
-    if (st == KC_OK && !(w = calloc(1, sizeof *w + (size_t)d->n_tips * sizeof(tip))))
+    if (st == KC_OK &&
+        !(w = calloc(1, sizeof *w + (size_t)d->n_tips * (sizeof(tip) + sizeof(double)))))
         st = KC_ENOMEM;
     if (st == KC_OK && (st = ode_acquire()) != KC_OK) {
         free(w);
@@ -296,9 +301,11 @@ kc_world *kc_world_create(const kc_world_def *d, int *status)
     double tilt = d->inertia_tilt > 0 ? d->inertia_tilt : d->inertia_axial;
     w->inertia[0] = d->inertia_axial * g_mm2;
     w->inertia[1] = w->inertia[2] = tilt * g_mm2;
+    w->hold = (double *)(w->tips + d->n_tips); /* the block's tail (calloc above) */
     for (int k = 0; k < d->n_tips; k++) {
         tip *t = &w->tips[k];
         t->mu = d->mu;
+        t->group = k;
         t->kp = d->foam_k / MM; /* N/m */
         t->kd = d->foam_c / MM; /* N s/m */
         t->fdir[0] = 1;
@@ -361,6 +368,17 @@ void kc_world_set_tip_surface(kc_world *w, int k, double mu, double k_normal_N_p
     t->kp = k_normal_N_per_mm / MM;
     t->kd = c_normal_N_s_per_mm / MM;
     tip_soft(t, w->def.dt);
+}
+
+void kc_world_set_tip_group(kc_world *w, int k, int group)
+{
+    if (!w)
+        return;
+    if (!(k >= 0 && k < w->def.n_tips) || !(group >= 0 && group < w->def.n_tips)) {
+        w->bad_input = 1;
+        return;
+    }
+    w->tips[k].group = group;
 }
 
 void kc_world_set_tip_preload(kc_world *w, int k, double depth_mm)
@@ -471,6 +489,11 @@ static void tip_place(const kc_world *w, tip *t, const dReal *x, const dReal *R)
         t->pw[i] = x[i] + t->lever[i];
     double rho = hypot(t->pw[1], t->pw[2]);
     t->depth = rho - w->def.pipe_radius * MM + t->preload;
+    double q[3], pe[3];
+    for (int i = 0; i < 3; i++)
+        q[i] = t->pos[i] + w->def.dt * t->vel[i];
+    rotate(pe, R, q);
+    t->depth_end = hypot(x[1] + pe[1], x[2] + pe[2]) - w->def.pipe_radius * MM + t->preload;
     t->radial = rho > 0;
     if (t->radial) {
         t->n[0] = 0; /* -radial */
@@ -721,6 +744,52 @@ static int solve(kc_world *w, int qs, const body_start *s)
     return ok;
 }
 
+/* Quasi-static start of a step with a tip touching: the body starts with the velocity along
+ * and about x that keeps the holder's touching tips where they are in the world (the holder:
+ * the group whose touching tips have the largest friction bound together; its velocity, the
+ * mean of what each of them needs), the other components at rest. With the body at rest
+ * instead, every step re-accelerates the scaled inertia to the kinematic speed, a drag of
+ * KC_WORLD_QS_INERTIA m v / dt: in a jump (tips at 0.4 m/s) 0.03 N on the prototype, a fifth
+ * of an anchor's grip, which let the anchors slip when they touched down or lifted off and
+ * made the gait depend on drive.snap_time (19.01 mm at 0.05 s, 18.51 mm at 0.5 s). Started
+ * at the holder's velocity, the inertia costs a force only where the holder's speed changes
+ * or another group decides the motion. v_pred: that start (m/s along x, rad/s about x). */
+/* The tip grips: it touches with friction, and for most of the step (at its middle). */
+static int grips(const tip *t)
+{
+    return t->depth > 0 && t->radial && t->depth + t->depth_end > 0 && t->mu > 0;
+}
+
+static void qs_start(kc_world *w, double v_pred[2])
+{
+    const kc_world_def *d = &w->def;
+    for (int k = 0; k < d->n_tips; k++)
+        w->hold[k] = 0.0;
+    int best = -1;
+    for (int k = 0; k < d->n_tips; k++) {
+        const tip *t = &w->tips[k];
+        if (grips(t)) {
+            w->hold[t->group] += t->bound;
+            if (best < 0 || w->hold[t->group] > w->hold[best])
+                best = t->group;
+        }
+    }
+    double vx = 0.0, omx = 0.0;
+    int n = 0;
+    for (int k = 0; best >= 0 && k < d->n_tips; k++) {
+        const tip *t = &w->tips[k];
+        if (t->group == best && grips(t)) {
+            vx -= t->vel_world[0];
+            omx -= dot3(t->vel_world, t->et) / hypot(t->pw[1], t->pw[2]);
+            n++;
+        }
+    }
+    v_pred[0] = n ? vx / n : 0.0;
+    v_pred[1] = n ? omx / n : 0.0;
+    dBodySetLinearVel(w->body, v_pred[0], 0, 0);
+    dBodySetAngularVel(w->body, v_pred[1], 0, 0);
+}
+
 int kc_world_step(kc_world *w)
 {
     if (!w)
@@ -744,12 +813,17 @@ int kc_world_step(kc_world *w)
         vkin = fmax(vkin, norm3(t->vel) / MM);
         reach = fmax(reach, norm3(t->lever));
     }
-    /* quasi-static: no momentum carried from step to step; the free body in free flight
-     * (nothing touches) keeps its momentum and falls as a body of its mass would (zeroed, it
-     * would fall at g dt per step: 0.5 mm instead of 8 mm in a 50 ms jump). On the axis
-     * joint, which has no friction, a kept momentum would let the robot coast along the axis
-     * in every free window (on a 10 deg incline it slid 695 mm per cycle): zeroed there */
-    if (d->quasi_static && (touching > 0 || d->axis_joint)) {
+    /* quasi-static: no momentum carried from step to step; a step with a tip touching starts
+     * with the holder's velocity (qs_start), the speed the step itself ends with when the
+     * holder holds. The free body in free flight (nothing touches) keeps its momentum and
+     * falls as a body of its mass would (zeroed, it would fall at g dt per step: 0.5 mm
+     * instead of 8 mm in a 50 ms jump). On the axis joint, which has no friction, a kept
+     * momentum would let the robot coast along the axis in every free window (on a 10 deg
+     * incline it slid 695 mm per cycle): zeroed there */
+    double v_pred[2] = {0.0, 0.0}; /* m/s, rad/s: the holder's start velocity (qs_start) */
+    if (d->quasi_static && touching > 0)
+        qs_start(w, v_pred);
+    else if (d->quasi_static && d->axis_joint) {
         dBodySetLinearVel(w->body, 0, 0, 0);
         dBodySetAngularVel(w->body, 0, 0, 0);
     }
@@ -759,13 +833,15 @@ int kc_world_step(kc_world *w)
     if (ok && qs) {
         /* the contacts cannot hold the load (e.g. gravity on an incline): quasi-static
          * equilibrium is lost and the scaled inertia would let the robot fly off; redo the
-         * step with the real inertia, so the robot slides as a body of its mass would. The
-         * robot's speed: on the axis joint axial plus the wall's speed about x (as measured
-         * before the free body); free, the fastest a point within reach can move. */
+         * step with the real inertia, so the robot slides as a body of its mass would. Lost:
+         * the robot moved faster than the holder's start by more than twice the fastest tip
+         * (no tip can ask for more) plus QS_ESCAPE_SPEED; its speed on the axis joint axial
+         * plus the wall's speed about x, free the fastest a point within reach can move. */
         const dReal *v = dBodyGetLinearVel(w->body), *om = dBodyGetAngularVel(w->body);
-        double speed = d->axis_joint ? (fabs(v[0]) + fabs(om[0]) * d->pipe_radius * MM) / MM
-                                     : (norm3(v) + norm3(om) * reach) / MM;
-        if (speed > 10.0 * vkin + QS_ESCAPE_SPEED) {
+        double dv[3] = {v[0] - v_pred[0], v[1], v[2]}, dom[3] = {om[0] - v_pred[1], om[1], om[2]};
+        double dev = d->axis_joint ? (fabs(dv[0]) + fabs(dom[0]) * d->pipe_radius * MM) / MM
+                                   : (norm3(dv) + norm3(dom) * reach) / MM;
+        if (dev > 2.0 * vkin + QS_ESCAPE_SPEED) {
             body_restore(w, &s0);
             w->stats.escape_redos++;
             for (int k = 0; k < d->n_tips; k++) { /* the cone's predictions, not the lost passes' */
@@ -774,6 +850,9 @@ int kc_world_step(kc_world *w)
                 t->bound = t->bound0;
                 t->slide = t->slide0;
             }
+            memset(s0.v, 0, sizeof s0.v); /* from rest: the holder's start did not hold */
+            memset(s0.om, 0, sizeof s0.om);
+            body_restore(w, &s0);
             ok = solve(w, 0, &s0);
         }
     }

@@ -206,6 +206,11 @@ void kc_world_set_tip_surface(kc_world *w, int k, double mu, double k_normal_N_p
  * stiffness k, preload N / k, with the contact (lever, friction, slip) where it touches.
  * Invalid: not stored, next kc_world_step KC_EDOM. */
 void kc_world_set_tip_preload(kc_world *w, int k, double depth_mm);
+/* Tip k belongs to group (0 <= group < n_tips; default: k): the points of one group move
+ * together (an anchor group, a plate's rim). Quasi-static steps start with the velocity that
+ * keeps the holding group's touching tips in place (world.c, qs_start). Bad k or group: next
+ * kc_world_step KC_EDOM. */
+void kc_world_set_tip_group(kc_world *w, int k, int group);
 /* The robot's mass (g, >= KC_WORLD_MASS_MIN) and principal moments of inertia (g mm^2, > 0)
  * about the body axes x (pipe axis), y, z, from now on (gravity included). The body frame's
  * origin stays the centre of mass: the caller re-expresses every tip about it. The body keeps
