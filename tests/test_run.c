@@ -402,21 +402,38 @@ static void test_com_still_ode(void)
 }
 static void test_rate_analytic_rigid(void)
 {
-    check_rate("analytic", 0, 0.005);
+    check_rate("analytic", 0, 1e-3);
 }
 static void test_rate_ode_rigid(void)
 {
-    check_rate("ode", 0, 0.005);
+    check_rate("ode", 0, 1e-3);
 }
 static void test_rate_analytic_elastic(void)
 {
-    check_rate("analytic", 1, 0.005);
+    check_rate("analytic", 1, 1e-3);
 }
 static void test_rate_ode_elastic(void)
 {
-    /* elastic anchors in the quasi-static ODE world: 2 % (measured 2.0 %; README, Known
-     * limitations: the restart drag in the snaps against the anchors' small onset forces) */
-    check_rate("ode", 1, 0.03);
+    /* measured +0.03 % (quasi-static steps that started at rest: -0.28 %) */
+    check_rate("ode", 1, 1e-3);
+}
+
+/* The quasi-static limit (no inertia) of the prototype in a level pipe on the axis support:
+ * nothing loads the holding anchors, so the ODE gait is the analytic holder's ideal gait,
+ * and the prescribed duration of a snap (a numerical device in quasi-static mode) does not
+ * matter (measured: 18.4998 and 18.4963 mm against 18.5008 mm; before the steps started at
+ * the holder's velocity, 19.01 and 18.51 mm). */
+static void test_ode_elastic_ideal(void)
+{
+    const char *a[] = {"drive.cycles=2"};
+    const char *b[] = {"drive.cycles=2", "drive.snap_time=0.5"};
+    kc_run_result ra, rb;
+    CHECK(run(a, 1, NULL, &ra) == KC_OK && ra.ode && ra.coupled);
+    CHECK(run(b, 2, NULL, &rb) == KC_OK && rb.ode);
+    CHECK_REL(ra.gait_mean, ra.gait_ideal, 1e-3);
+    CHECK_REL(rb.gait_mean, ra.gait_mean, 1e-3);
+    kc_run_free(&ra);
+    kc_run_free(&rb);
 }
 
 /* Recoil (issue 12): rigid anchors, free paths, plates 30, 10, 30 g, massless segments, no
@@ -518,6 +535,7 @@ static const check_case cases[] = {
     CHECK_CASE(test_rate_ode_rigid),
     CHECK_CASE(test_rate_analytic_elastic),
     CHECK_CASE(test_rate_ode_elastic),
+    CHECK_CASE(test_ode_elastic_ideal),
     CHECK_CASE(test_ode_matches_ideal),
     CHECK_CASE(test_errors),
     CHECK_CASE(test_recoil_analytic),

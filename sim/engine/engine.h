@@ -27,9 +27,11 @@
 
 #define KC_RUN_MAX_WARNINGS 6
 /* A quasi-static ODE run is trusted while the restart force of the scaled inertia at the
- * drive's speed (KC_WORLD_QS_INERTIA m v / KC_WORLD_QS_DT_REF) is at most this share of the
- * holding anchors' friction capacity mu N (measured on the prototype: 0.2 % gait error at a
- * share of 5e-4 (cycle 6.7 s), 0.2 % at 5e-3 (0.67 s), 2.6 % at 5e-2 (0.067 s), 18 % at 0.5). */
+ * drive's speed (KC_WORLD_QS_INERTIA m v / KC_WORLD_QS_DT_REF, the force where the holder
+ * changes and the robot starts from rest) is at most this share of the holding anchors'
+ * friction capacity mu N (measured on the prototype against the analytic ideal gait, which has
+ * no inertia: 0.005 % at a share of 5e-4 (cycle 6.7 s), 0.15 % at 1.7e-3 (2 s), 0.3 % at 5e-3
+ * (0.67 s), 1.1 % at 1.7e-2 (0.2 s), 2.4 % at 5e-2 (0.067 s)). */
 #define KC_RUN_QS_DRAG_SHARE 1e-2
 /* ... and while drive.dt resolves the cycle: at most cycle_time / this (prototype: -0.13 % at
  * dt = 1/400 of the cycle, -1 % at 1/100, -2.5 % at 1/33, -16 % at 1/7). */

@@ -1007,14 +1007,16 @@ static void trust_checks(const setup *s, const lane *ln, kc_run_result *r)
                 "= \"axis\")");
     if (!r->ode || sc->dynamics != KC_DYNAMICS_QUASI_STATIC)
         return;
-    /* quasi-static: every step restarts the robot from rest, which costs the scaled inertia
-     * a force KC_WORLD_QS_INERTIA m v / KC_WORLD_QS_DT_REF at the drive's speed v */
+    /* quasi-static: where the holding group changes, a step restarts the robot from rest, at a
+     * cost to the scaled inertia of up to KC_WORLD_QS_INERTIA m v / KC_WORLD_QS_DT_REF at the
+     * drive's speed v */
     double v = 2.0 * range / sc->drive_cycle_time * 1e-3; /* m/s */
     double drag = KC_WORLD_QS_INERTIA * s->mass * 1e-3 * v / KC_WORLD_QS_DT_REF; /* N */
     double cap = ln[1].cap_time > 0.0 ? ln[1].cap_sum / ln[1].cap_time : 0.0;
     if (cap > 0.0 && drag > KC_RUN_QS_DRAG_SHARE * cap)
         warn(r, "drive.cycle_time %.6g s is too fast for quasi-static mode: restarting the "
-                "robot at the drive's speed costs %.3g N, %.3g of the anchors' friction "
+                "robot at the drive's speed where the holding anchors change costs %.3g N, "
+                "%.3g of the anchors' friction "
                 "capacity (%.3g N; trusted up to %g), so the gait depends on the rate (allowed: "
                 "drive.cycle_time >= %.3g s, or dynamics = \"dynamic\")",
              sc->drive_cycle_time, drag, drag / cap, cap, KC_RUN_QS_DRAG_SHARE,

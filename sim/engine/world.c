@@ -261,8 +261,8 @@ static void tip_soft(tip *t, double dt)
     t->soft_cfm = 1 / (dt * t->kp + t->kd);
 }
 
-/* The real and the quasi-static (scaled) inertia from def.mass, w->inertia and dt: the
- * restart from rest costs scale m v / dt: keep it at most QS_INERTIA m v / QS_DT_REF. */
+/* The real and the quasi-static (scaled) inertia from def.mass, w->inertia and dt: a step's
+ * restart costs scale m dv / dt: keep it at most QS_INERTIA m dv / QS_DT_REF. */
 static void set_masses(kc_world *w)
 {
     double m = w->def.mass * MM, dt = w->def.dt;

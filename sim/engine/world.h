@@ -68,14 +68,19 @@
  * unconverged); the gait moves by +0.08 % against the pyramid (the anchors' loads are
  * mostly axial).
  *
- * Modes: quasi-static (quasi_static != 0; the scene default): the body's velocity is set to
- * zero before every step in which a tip touches, and on the axis joint before every step,
- * so no momentum is carried from step to step (the free body in free flight keeps its own). Note the price: the
- * robot restarts from rest every step, so moving it at speed v takes a force m v / dt each
- * step (an artificial drag m / dt: 0.035 N per mm/s for 70 g at dt = 2 ms) that the holding
- * tips must supply on top of the other loads. A free body resting under gravity is at rest
+ * Modes: quasi-static (quasi_static != 0; the scene default): no momentum is carried from
+ * step to step. A step in which a tip touches starts with the velocity along and about x that
+ * keeps the holding group's gripping tips in place (kc_world_set_tip_group; the group with
+ * the largest friction bound among the tips that press for most of the step), the other
+ * components at rest; on the axis joint a step with nothing touching starts at rest (the free
+ * body in free flight keeps its own momentum). The price is small: moving the robot at the
+ * holder's speed costs the scaled inertia nothing, only where that speed changes (a force
+ * scale m dv / dt) or another group decides the motion. (Started at rest, every step cost
+ * scale m v / dt, an artificial drag of 0.035 N per mm/s for 70 g at dt = 2 ms unscaled: the
+ * anchors slipped where they touched down or lifted off in a jump and the prototype's gait
+ * depended on drive.snap_time by 2.7 %.) A free body resting under gravity is at rest
  * after the step only where its contacts carry its weight exactly (the soft normal rows
- * give v = 0 exactly at k depth = load), so zeroing the velocity does not move it: it rests
+ * give v = 0 exactly at k depth = load), so starting at rest does not move it: it rests
  * on its contacts without creep beyond the friction law's; while it settles, the soft
  * contacts converge like a first-order system (time constant c / k per contact). With no
  * contact the free body falls as a body of its mass (g t^2 / 2). Dynamic (quasi_static = 0):
@@ -90,18 +95,18 @@
 #include "sim/engine/def.h"
 
 /* Quasi-static mode: while a tip touches, the body's inertia is scaled by this factor, so
- * that re-accelerating the robot from rest at every step (no momentum is carried) costs a
- * negligible force (KC_WORLD_QS_INERTIA m v / dt) and inertia never decides the gait; gravity
- * keeps the real mass. The constraint regularisation (world CFM, friction slip) is scaled
+ * that inertia never decides the gait (a step's restart costs at most KC_WORLD_QS_INERTIA
+ * m dv / dt, dv the change from the holder's start velocity); gravity keeps the real mass.
+ * The constraint regularisation (world CFM, friction slip) is scaled
  * with it; normal forces then match stiffness x interference to about 5e-6. With no tip
  * touching, the real inertia moves the robot (on an incline it falls), and so it does when
- * the contacts cannot hold the load: a scaled-inertia step whose robot speed exceeds ten
- * times the fastest tip's relative speed plus 10 mm/s is redone with the real inertia (robot
- * speed: on the axis joint |v_x| + |omega_x| R; free, |v| + |omega| times the farthest tip's
- * distance from the centre of mass, at least R).
+ * the contacts cannot hold the load: a scaled-inertia step whose robot speed differs from the
+ * holder's start by more than twice the fastest tip's relative speed plus 10 mm/s is redone
+ * from rest with the real inertia (robot speed: on the axis joint |v_x| + |omega_x| R; free,
+ * |v| + |omega| times the farthest tip's distance from the centre of mass, at least R).
  * For steps dt below 1 ms the factor shrinks with dt (KC_WORLD_QS_INERTIA dt / 1 ms, but the
  * scaled mass stays at least 1 mg: smaller ones made ODE's factorisation abort), so
- * that the restart force stays at most KC_WORLD_QS_INERTIA m v / 1 ms however fine the step
+ * that the restart force stays at most KC_WORLD_QS_INERTIA m dv / 1 ms however fine the step
  * (without it, a 1e-5 s step at a fast drive cost 1 N of drag and let the anchors slip). */
 #define KC_WORLD_QS_INERTIA 1e-3
 #define KC_WORLD_QS_DT_REF 1e-3 /* s: below this step the inertia scale shrinks with dt */
