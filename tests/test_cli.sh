@@ -590,7 +590,7 @@ check "cycle_time 1e6: names the key and the limit" has "$T/err" "drive.cycle_ti
 check "cycle_time 1e6: the allowed cycle_time" has "$T/err" "drive.cycle_time <= $(awk -v m="$MAXCYC" 'BEGIN {printf "%.6g", (m - 100) * 0.001}') s"
 run run "$PROTO" --set engine='"analytic"' --set drive.cycle_time=1e6 --cycles 1
 check "analytic cycle_time 1e6: exits 2, names drive.dt_max" is "$rc" 2
-check "analytic cycle_time 1e6: message" has "$T/err" "in steps of drive.dt_max = 0.01 s is 1e+08 time steps per cycle"
+check "analytic cycle_time 1e6: message" has "$T/err" "in steps of drive.dt_max = 0.05 s is 2e+07 time steps per cycle"
 check "no 'parameter outside its allowed range' without a key" is "$(grep -c "parameter outside its allowed range" "$T/err")" 0
 run run "$PROTO" --cycles 100000
 check "ode 100000 cycles: exits 2" is "$rc" 2

@@ -240,12 +240,11 @@ static const kc_schema_entry schema[] = {
     {.key = "drive.dt", .type = KC_TYPE_FLOAT, .unit = "s", DEFAULT("0.001"),
      INTERVAL(1e-6, 0, 1, 0), .offset = SCENE(drive_dt),
      .doc = "fine time step: jumps (in ceil(snap_time / dt) steps, at least 10), contact changes and slip"},
-    {.key = "drive.dt_max", .type = KC_TYPE_FLOAT, .unit = "s", DEFAULT("0.01"),
+    {.key = "drive.dt_max", .type = KC_TYPE_FLOAT, .unit = "s", DEFAULT("0.05"),
      INTERVAL(1e-6, 0, 10, 0), .offset = SCENE(drive_dt_max),
      .doc = "coarse time step (below drive.dt: drive.dt): ode quasi-static while every touching "
-            "tip sticks and no contact changes; the analytic engine's step (prototype: 0.03 % "
-            "from drive.dt_max = drive.dt; 0.05 s, with the plates turning about the mean "
-            "twist, cost 2.6 %)"},
+            "tip sticks and no contact changes; the analytic engine's step (prototype: 4e-4 % "
+            "from drive.dt_max = drive.dt, 0.0055 % from drive.dt = drive.dt_max = 0.1 ms)"},
     {.key = "measured.gait", .type = KC_TYPE_FLOAT, .unit = "mm", DERIVED_DEFAULT("none"),
      INTERVAL(-1e6, 0, 1e6, 0), .offset = SCENE(measured_gait),
      .doc = "measured gait per cycle, for comparison (table 2: 22)"},
