@@ -54,6 +54,39 @@ set(KC_MODEL_SOURCES model/status.c model/gsl_quiet.c model/roots.c model/kresli
 set(KC_ENGINE_SOURCES sim/engine/def.c sim/engine/schema.c sim/engine/limits.c sim/engine/profile.c sim/engine/error.c sim/engine/anchors.c sim/engine/landscape.c sim/engine/paths.c sim/engine/world.c
                       sim/engine/drive.c sim/engine/run.c)
 set(KC_IO_SOURCES sim/io/scene.c sim/io/trace.c sim/io/runs.c sim/io/output.c sim/io/report.c sim/io/plot.c sim/io/measured.c)
+
+# The 3D replay (crawl run --animate, sim/io/replay*.c): its page inlines three.js from the npm
+# registry, installed by `npm ci` from the committed sim/viewer/package-lock.json into the
+# build tree (build/viewer/node_modules; also the page test's puppeteer-core and the glTF
+# validator), and sim/viewer/embed.mjs turns the page, three.js and the viewer script into a C
+# source compiled into crawl: the page it writes fetches nothing.
+find_program(KC_NPM npm)
+find_program(KC_NODE node)
+if(NOT KC_NPM OR NOT KC_NODE)
+  message(FATAL_ERROR "npm or node not found: the 3D replay (crawl run --animate) inlines three.js, "
+                      "which the build installs with npm ci from sim/viewer/package-lock.json "
+                      "(Debian: apt-get install npm; README \"Set-up\")")
+endif()
+set(KC_VIEWER_DIR ${CMAKE_BINARY_DIR}/viewer)
+set(KC_VIEWER_SRC ${CMAKE_SOURCE_DIR}/sim/viewer)
+file(MAKE_DIRECTORY ${KC_VIEWER_DIR})
+add_custom_command(OUTPUT ${KC_VIEWER_DIR}/npm-ci.stamp
+  COMMAND ${CMAKE_COMMAND} -E copy ${KC_VIEWER_SRC}/package.json ${KC_VIEWER_SRC}/package-lock.json ${KC_VIEWER_DIR}
+  COMMAND ${KC_NPM} ci --no-audit --no-fund --loglevel=error
+  COMMAND ${CMAKE_COMMAND} -E touch ${KC_VIEWER_DIR}/npm-ci.stamp
+  WORKING_DIRECTORY ${KC_VIEWER_DIR}
+  DEPENDS ${KC_VIEWER_SRC}/package.json ${KC_VIEWER_SRC}/package-lock.json
+  COMMENT "npm ci in ${KC_VIEWER_DIR} (three.js, puppeteer-core, gltf-validator)")
+add_custom_command(OUTPUT ${KC_VIEWER_DIR}/viewer_page.c
+  COMMAND ${KC_NODE} ${KC_VIEWER_SRC}/embed.mjs ${KC_VIEWER_SRC}/page.html
+          ${KC_VIEWER_DIR}/node_modules/three/build/three.module.min.js ${KC_VIEWER_SRC}/viewer.js
+          ${KC_VIEWER_DIR}/viewer_page.c
+  DEPENDS ${KC_VIEWER_DIR}/npm-ci.stamp ${KC_VIEWER_SRC}/embed.mjs ${KC_VIEWER_SRC}/page.html
+          ${KC_VIEWER_SRC}/viewer.js
+  COMMENT "Inlining three.js and the replay viewer (sim/viewer/embed.mjs)")
+add_custom_target(kc_viewer DEPENDS ${KC_VIEWER_DIR}/viewer_page.c)
+list(APPEND KC_IO_SOURCES sim/io/replay.c sim/io/replay_gltf.c sim/io/replay_plot.c
+     ${KC_VIEWER_DIR}/viewer_page.c)
 set(KC_STUDY_SOURCES sim/study/sweep.c sim/study/sweep_plot.c sim/study/compare.c sim/study/fit.c
                      sim/study/study_report.c)
 set(KC_CLI_SOURCES sim/cli/crawl.c sim/cli/sweep_mpi.c)
@@ -70,6 +103,7 @@ function(kc_add_libs suffix)
   target_compile_options(kc_engine${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
   target_link_libraries(kc_engine${suffix} PUBLIC kc_model${suffix} PkgConfig::ODE)
   add_library(kc_io${suffix} STATIC ${KC_IO_SOURCES})
+  add_dependencies(kc_io${suffix} kc_viewer)
   target_compile_options(kc_io${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
   target_link_libraries(kc_io${suffix} PUBLIC kc_engine${suffix} PkgConfig::LIBCONFIG
                         PkgConfig::JANSSON PkgConfig::PLPLOT ${CSV_LIBRARY})

@@ -43,8 +43,8 @@ void kc_segment_vertex(const kc_segment *s, int top, int j, double l, double v[3
     v[2] = z;
 }
 
-void kc_anchor_tip_at(const kc_segment *s, const kc_anchor_params *a, int k, double l,
-                      kc_anchor_tip *tip)
+void kc_anchor_frame(const kc_segment *s, const kc_anchor_params *a, int k, double l,
+                     double M[3], double e[3], double sd[3], double nd[3])
 {
     int N = s->p.N, j = a->count > 0 ? k * N / a->count : 0;
     double E0[3], E1[3], A[3];
@@ -57,7 +57,7 @@ void kc_anchor_tip_at(const kc_segment *s, const kc_anchor_params *a, int k, dou
         kc_segment_vertex(s, 0, j + 1, l, E1);
         kc_segment_vertex(s, 1, j + 1, l, A);
     }
-    double e[3], M[3], MA[3], u[3], m[3];
+    double MA[3], u[3], m[3];
     sub(E1, E0, e);
     unit(e);
     for (int i = 0; i < 3; i++)
@@ -71,10 +71,16 @@ void kc_anchor_tip_at(const kc_segment *s, const kc_anchor_params *a, int k, dou
     if (m[2] * (a->top ? 1.0 : -1.0) < 0.0)
         for (int i = 0; i < 3; i++)
             m[i] = -m[i];
-    double sd[3], nd[3];
     for (int i = 0; i < 3; i++)
         sd[i] = cos(a->bend) * u[i] + sin(a->bend) * m[i];
     cross(e, sd, nd);
+}
+
+void kc_anchor_tip_at(const kc_segment *s, const kc_anchor_params *a, int k, double l,
+                      kc_anchor_tip *tip)
+{
+    double M[3], e[3], sd[3], nd[3];
+    kc_anchor_frame(s, a, k, l, M, e, sd, nd);
     /* the foam's 4 edges along the hinge direction, each a pair of corners (+-W/2); the
      * outermost corner sets the radius, the middle of its edge the tip's position (a
      * corner alone would flip between the two ends of a nearly axial edge) */

@@ -47,6 +47,13 @@ typedef struct {
  * in the segment frame. */
 void kc_segment_vertex(const kc_segment *s, int top, int j, double l, double v[3]);
 
+/* The frame of anchor k (0..count-1) of segment s at length l (mm), in the segment frame: the
+ * hinge's midpoint M (mm), the unit hinge direction e, the sheet direction sd (the bend
+ * applied) and the sheet normal nd = e x sd. The sheet spans M + [0, L_s] sd, the foam
+ * M + [L_s, L_s + L_f] sd + [-W_f/2, W_f/2] e + [-T_f/2, T_f/2] nd. */
+void kc_anchor_frame(const kc_segment *s, const kc_anchor_params *a, int k, double l,
+                     double M[3], double e[3], double sd[3], double nd[3]);
+
 /* Tip of anchor k (0..count-1) of segment s at length l (mm). */
 void kc_anchor_tip_at(const kc_segment *s, const kc_anchor_params *a, int k, double l,
                       kc_anchor_tip *tip);

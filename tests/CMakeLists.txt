@@ -14,7 +14,7 @@
 # defect, explained there).
 set(KC_LSAN_ENV LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp)
 set(KC_TESTS test_kresling test_chain test_coupled test_cycle test_scene test_world test_anchor test_elastic test_elastic_table test_run test_engine test_study
-             test_stress test_plot test_snap)
+             test_stress test_plot test_snap test_replay)
 
 # kc_add_test(NAME SOURCE LIBRARY LABELS): the test executable NAME from SOURCE linked with
 # LIBRARY, and its ctest NAME, plain and (KC_SANITIZE_TESTS) as NAME_san against LIBRARY_san
@@ -120,3 +120,14 @@ add_test(NAME readme_schema
          COMMAND bash -c "diff <(\"$1\" schema --markdown) <(sed -n '/<!-- schema:begin -->/,/<!-- schema:end -->/p' \"$2\" | sed '1d;$d')"
                  _ $<TARGET_FILE:crawl> ${CMAKE_SOURCE_DIR}/README.md)
 set_tests_properties(readme_schema PROPERTIES LABELS cli)
+
+# The 3D replay (crawl run --animate, sim/io/replay.h): the page in headless Chromium (Debian's
+# chromium, WebGL on SwiftShader; puppeteer-core from the build's npm tree, build/viewer),
+# networking off: no console errors, two pictures around the first stretch jump, not blank,
+# differing where the robot moved. The glTF file through the Khronos validator (gltf-validator
+# from the same npm tree): no errors.
+add_test(NAME replay_page
+         COMMAND bash -c "set -e; d=$(mktemp -d); trap 'rm -rf \"$d\"' EXIT; \"$1\" run \"$2\" --cycles 2 --animate \"$d/replay.html\" >/dev/null; node \"$3\" \"$d/replay.html\" \"$4\""
+                 _ $<TARGET_FILE:crawl> ${CMAKE_SOURCE_DIR}/scenes/prototype.cfg
+                 ${CMAKE_CURRENT_SOURCE_DIR}/test_replay_page.mjs ${CMAKE_BINARY_DIR}/viewer)
+set_tests_properties(replay_page PROPERTIES LABELS cli TIMEOUT 120)

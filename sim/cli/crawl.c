@@ -9,6 +9,7 @@
 
 #include "model/cycle.h"
 #include "sim/io/plot.h"
+#include "sim/io/replay.h"
 #include "sim/io/report.h"
 #include "sim/io/runs.h"
 #include "sim/engine/engine.h"
@@ -49,11 +50,14 @@ static void usage(FILE *f)
           "      landscape with both paths (paper fig. 3b) and the anchor radii (fig. 5c).\n"
           "  crawl run SCENE [--cycles N] [--set KEY=VALUE]... [--json] [--trace FILE]\n"
           "            [--cycles-csv FILE] [--plot FILE.png|FILE.svg]\n"
+          "            [--animate FILE.html|FILE.glb|FILE.gltf] [--frame T]\n"
           "      The robot crawling in the pipe for drive.cycles cycles: gait, speed and slip\n"
           "      per anchor, beside the scene's measured values. --trace writes every time\n"
           "      step, --cycles-csv one row per cycle. engine = \"ode\" (contacts and\n"
           "      friction) or \"analytic\" (the ideal gait). --plot draws head and tail\n"
-          "      against time with the phases shaded (fig. 6b).\n"
+          "      against time with the phases shaded (fig. 6b); with --frame T (s) it draws\n"
+          "      the 3D view at time T instead. --animate writes the 3D replay: a\n"
+          "      self-contained page (three.js inlined) or glTF 2.0 (README \"3D replay\").\n"
           "  crawl sweep SCENE --grid KEY=START:STOP:COUNT... [--set KEY=VALUE]...\n"
           "              [--engine analytic|ode] [--csv FILE|-] [--json] [--plot FILE]\n"
           "      The scene over the cartesian grid of the keys (first grid slowest): per\n"
@@ -104,6 +108,7 @@ static void print_json(json_t *doc)
 typedef struct {
     const char *cmd, *scene, *csv, *landscape, *trace, *cycles_csv, *cycles, *engine;
     const char *measured, *period, *out, *plot;
+    const char *animate, *frame; /* crawl run: the 3D replay (sim/io/replay.h) */
     const char *grids[KC_SWEEP_MAX_GRIDS], *frees[KC_FIT_MAX_FREE];
     kc_sets sets; /* --set options, then what the command adds (--cycles) */
     int n_grids, n_frees, json;
@@ -157,6 +162,8 @@ static int parse_args(const char *cmd, const char *allowed, int argc, char **arg
                     : !strcmp(s, "--cycles-csv") ? &a->cycles_csv
                     : !strcmp(s, "--cycles")     ? &a->cycles
                     : !strcmp(s, "--plot")       ? &a->plot
+                    : !strcmp(s, "--animate")    ? &a->animate
+                    : !strcmp(s, "--frame")      ? &a->frame
                                                  : NULL;
         if (value) {
             *value = argv[++i];
@@ -311,7 +318,8 @@ static int cmd_path(int argc, char **argv)
 static int cmd_run(int argc, char **argv)
 {
     static cmd_args a;
-    if (parse_args("run", "--json --set --cycles --trace --cycles-csv --plot", argc, argv, &a)) {
+    if (parse_args("run", "--json --set --cycles --trace --cycles-csv --plot --animate --frame",
+                   argc, argv, &a)) {
         usage(stderr);
         return EXIT_USAGE;
     }
@@ -333,22 +341,44 @@ static int cmd_run(int argc, char **argv)
         fprintf(stderr, "crawl: --plot %s\n", err);
         return EXIT_USAGE;
     }
+    /* --animate FILE, --frame T (--plot is then the still of the 3D view at T) */
+    int anim_fmt = a.animate ? kc_replay_format(a.animate, err, sizeof err) : 0;
+    double frame_t = 0.0;
+    char *end = NULL;
+    if (anim_fmt < 0) {
+        fprintf(stderr, "crawl: --animate %s\n", err);
+        return EXIT_USAGE;
+    }
+    if (a.frame && (!a.plot || (frame_t = strtod(a.frame, &end), end == a.frame || *end ||
+                                !isfinite(frame_t) || frame_t < 0.0))) {
+        fprintf(stderr, "crawl: --frame %s: %s\n", a.frame,
+                !a.plot ? "needs --plot FILE.png|FILE.svg (the still of the 3D view)"
+                        : "not a time (allowed: s, a finite number >= 0)");
+        return EXIT_USAGE;
+    }
     /* --plot: the head and tail positions of every step, collected during the run */
-    kc_out *trace, *cycles_csv, *plot;
+    kc_out *trace, *cycles_csv, *plot, *animate;
     kc_io_input(&io, "the scene", a.scene);
     int rc = open_output("--trace", a.trace, 0, &trace);
     if (!rc)
         rc = open_output("--cycles-csv", a.cycles_csv, 0, &cycles_csv);
     if (!rc)
         rc = open_output("--plot", a.plot, KC_OUT_NAMED, &plot);
+    if (!rc)
+        rc = open_output("--animate", a.animate, 0, &animate);
     if (rc)
         return rc;
     kc_run_result r;
     static kc_trace steps;
-    int st = kc_scene_run(&sc, NULL, trace ? trace->f : NULL, plot ? &steps : NULL, &r, err,
-                          sizeof err);
+    static kc_replay frames;
+    frames.pipe_radius = sc.def.pipe_radius;
+    kc_observer replay_obs = kc_replay_collect(&frames);
+    int want_frames = animate || a.frame;
+    int st = kc_scene_run_with(&sc, NULL, trace ? trace->f : NULL, plot && !a.frame ? &steps : NULL,
+                               want_frames ? &replay_obs : NULL, want_frames, &r, err, sizeof err);
     if (st) {
         kc_trace_free(&steps);
+        kc_replay_free(&frames);
         fprintf(stderr, "crawl: %s\n", err);
         kc_run_free(&r);
         return st == KC_ESCENE ? EXIT_USAGE : EXIT_SOLVER;
@@ -357,12 +387,22 @@ static int cmd_run(int argc, char **argv)
         kc_write_cycles_csv(&sc, &r, cycles_csv->f);
     if (plot) {
         double t_plot = kc_wall_time();
-        if (kc_plot_run(&sc, &r, &steps, plot, err, sizeof err)) {
+        if (a.frame ? kc_replay_still(&sc.def, &r, &frames, frame_t, plot, err, sizeof err)
+                    : kc_plot_run(&sc, &r, &steps, plot, err, sizeof err)) {
             fprintf(stderr, "crawl: %s\n", err);
             rc = EXIT_SOLVER;
         }
         kc_stage_ran(&r.stages, "plot", kc_wall_time() - t_plot);
     }
+    if (animate && !rc) {
+        double t_anim = kc_wall_time();
+        if (kc_replay_save(&sc.def, &r, &frames, anim_fmt, animate->f, sc.file, err, sizeof err)) {
+            fprintf(stderr, "crawl: %s\n", err);
+            rc = EXIT_SOLVER;
+        }
+        kc_stage_ran(&r.stages, "animate", kc_wall_time() - t_anim);
+    }
+    kc_replay_free(&frames);
     kc_trace_free(&steps);
     if (!rc)
         rc = commit_outputs();

@@ -19,6 +19,7 @@
 #include "model/chain.h"
 #include "model/cycle.h"
 #include "model/elastic.h"
+#include "model/gait.h"
 #include "sim/engine/profile.h"
 #include "sim/engine/limits.h" /* KC_RUN_MAX_CYCLES, the bounds checked before a run */
 #include "sim/engine/anchors.h"
@@ -132,6 +133,9 @@ typedef struct {
     const double *slip_circ;   /* mm/s, circumferential sliding speed */
     unsigned sliding;          /* bit g: contact group g (as in kc_phase_budget) slides:
                                   touching, faster than the hold tolerance */
+    const kc_shape *shape;     /* the robot's shape at the step (model/gait.h, robot frame:
+                                  plates and tips; world: axial tail + (x - x_tail), angle
+                                  theta + the shape's) */
 } kc_step;
 
 typedef struct {

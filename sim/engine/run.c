@@ -594,7 +594,8 @@ static int observe(const kc_observer *obs, int n_obs, const setup *s, double t, 
                   .friction = c->friction,
                   .slip = c->slip,
                   .slip_circ = c->slip_circ,
-                  .sliding = c->sliding};
+                  .sliding = c->sliding,
+                  .shape = sh};
     for (int k = 0; k < n_obs; k++) {
         int rc = obs[k].step ? obs[k].step(obs[k].user, &st) : 0;
         if (rc)

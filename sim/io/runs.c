@@ -19,12 +19,21 @@ int kc_scene_error(const kc_scene *sc, const kc_error *e, char *err, size_t n)
 int kc_scene_run(const kc_scene *sc, kc_engine *eng, FILE *trace, kc_trace *collect,
                  kc_run_result *r, char *err, size_t n)
 {
-    kc_observer obs[2];
+    return kc_scene_run_with(sc, eng, trace, collect, NULL, 0, r, err, n);
+}
+
+int kc_scene_run_with(const kc_scene *sc, kc_engine *eng, FILE *trace, kc_trace *collect,
+                      const kc_observer *extra, int n_extra, kc_run_result *r, char *err,
+                      size_t n)
+{
+    kc_observer obs[4];
     int n_obs = 0;
     if (trace)
         obs[n_obs++] = kc_trace_csv(trace);
     if (collect)
         obs[n_obs++] = kc_trace_collect(collect);
+    for (int k = 0; k < n_extra && n_obs < 4; k++)
+        obs[n_obs++] = extra[k];
     kc_engine *own = eng ? NULL : kc_engine_create();
     kc_error e;
     int st = own || eng ? kc_engine_run(eng ? eng : own, &sc->def, obs, n_obs, r, &e)

@@ -19,5 +19,9 @@ int kc_scene_error(const kc_scene *sc, const kc_error *e, char *err, size_t n);
  * kc_engine_run's status, with its error located by kc_scene_error. */
 int kc_scene_run(const kc_scene *sc, kc_engine *eng, FILE *trace, kc_trace *collect,
                  kc_run_result *r, char *err, size_t n);
+/* The same with more observers (extra[0..n_extra), called after the trace's). */
+int kc_scene_run_with(const kc_scene *sc, kc_engine *eng, FILE *trace, kc_trace *collect,
+                      const kc_observer *extra, int n_extra, kc_run_result *r, char *err,
+                      size_t n);
 
 #endif
