@@ -321,8 +321,9 @@ int kc_replay_write_html(FILE *out, const kc_replay_model *m, const kc_replay *r
     fputs("{\"format\":\"kresling-crawl replay 1\",\"units\":{\"length\":\"mm\",\"time\":\"s\","
           "\"angle\":\"rad\"},\"title\":", out);
     put_json_string(out, title);
-    fprintf(out, ",\"pipe_radius\":%.6g,\"fps\":%g,\"sheet_points\":%d,\"segments\":[",
-            isnan(m->pipe_radius) ? 0.0 : m->pipe_radius, KC_REPLAY_FPS, KC_REPLAY_SHEET);
+    fprintf(out, ",\"pipe_radius\":%.6g,\"fps\":%g,\"sheet_points\":%d,\"point_unit\":%g,"
+            "\"segments\":[", isnan(m->pipe_radius) ? 0.0 : m->pipe_radius, KC_REPLAY_FPS,
+            KC_REPLAY_SHEET, KC_REPLAY_HTML_UNIT);
     for (int i = 0; i < m->n; i++)
         fprintf(out, "%s{\"N\":%d,\"anchors\":%d,\"elastic\":%s}", i ? "," : "", m->seg[i].p.N,
                 m->anc[i].count, m->tabs.t[i] ? "true" : "false");
@@ -341,8 +342,9 @@ int kc_replay_write_html(FILE *out, const kc_replay_model *m, const kc_replay *r
         for (int i = 0; i < m->n; i++)
             fprintf(out, "%s%d", i ? "," : "", f->state[i]);
         fputs("],\"p\":[", out);
-        for (int q = 0; q < np; q++)
-            fprintf(out, "%s%.2f,%.2f,%.2f", q ? "," : "", p[q][0], p[q][1], p[q][2]);
+        for (int q = 0; q < np; q++) /* integers of KC_REPLAY_HTML_UNIT mm */
+            for (int c = 0; c < 3; c++)
+                fprintf(out, "%s%ld", q || c ? "," : "", lround(p[q][c] / KC_REPLAY_HTML_UNIT));
         fputs("]}", out);
     }
     fputs("]}", out);

@@ -21,6 +21,7 @@
 #define KC_REPLAY_SNAP_DT 2e-3 /* s, smallest spacing of the frames kept in the jumps */
 #define KC_REPLAY_SHEET 5      /* points drawn along each connector sheet */
 #define KC_REPLAY_MAX_N 64     /* polygon sides (the schema's limit of segments.*.N) */
+#define KC_REPLAY_HTML_UNIT 0.1 /* mm: the page's points are integers of this (frame "p") */
 
 /* Contact states of a tip (colours of the replay) */
 enum { KC_TIP_FREE, KC_TIP_STICK, KC_TIP_SLIDE };

@@ -5,7 +5,7 @@
 (function () {
   'use strict';
   const D = JSON.parse(document.getElementById('kc-data').textContent);
-  const F = D.frames, S = D.segments, NS = D.sheet_points;
+  const F = D.frames, S = D.segments, NS = D.sheet_points, U = D.point_unit; /* mm per unit of p */
   const PHASE = ['I stretch', 'II stretch jump', 'III compress', 'IV compress jump'];
   const STATE_COLOR = [0x9a9a9a, 0x1f9e3a, 0xe0321e];
   document.getElementById('title').textContent = D.title;
@@ -165,7 +165,7 @@
   const follow = !/[#&]follow=0/.test(location.hash); /* follow=0: the camera on the run's middle */
   function show(k) {
     const f = F[k];
-    pos.array.set(f.p);
+    for (let q = 0; q < f.p.length; q++) pos.array[q] = U * f.p[q];
     pos.needsUpdate = true;
     facetMesh.geometry.computeVertexNormals();
     D.tips.forEach((seg, t) => {
@@ -173,7 +173,7 @@
       foams[t].material.color.setHex(c);
       tipDots[t].material.color.setHex(c);
       const b = 3 * (tipBase[t] + NS + 8);
-      tipDots[t].position.set(f.p[b], f.p[b + 1], f.p[b + 2]);
+      tipDots[t].position.set(U * f.p[b], U * f.p[b + 1], U * f.p[b + 2]);
     });
     target.set(follow ? 0.5 * (f.head + f.tail) : xc, 0, 0);
     status.textContent = 't = ' + f.t.toFixed(3) + ' s  cycle ' + (f.cycle + 1) + '  phase ' + PHASE[f.phase];
@@ -201,7 +201,7 @@
     const f = F[cur], v = new THREE.Vector3(), w = el.clientWidth, h = el.clientHeight;
     let x0 = Infinity, x1 = -Infinity, y0 = Infinity, y1 = -Infinity;
     for (let q = 0; q < np; q++) {
-      v.set(f.p[3 * q], f.p[3 * q + 1], f.p[3 * q + 2]).project(camera);
+      v.set(U * f.p[3 * q], U * f.p[3 * q + 1], U * f.p[3 * q + 2]).project(camera);
       const x = (v.x + 1) / 2 * w, y = (1 - v.y) / 2 * h;
       x0 = Math.min(x0, x); x1 = Math.max(x1, x); y0 = Math.min(y0, y); y1 = Math.max(y1, y);
     }
