@@ -9,10 +9,10 @@
 #include <gsl/gsl_math.h>
 #include <stdlib.h>
 
-#include "tests/check.h"
 #include "model/status.h"
 #include "sim/io/replay.h"
 #include "sim/io/runs.h"
+#include "tests/check.h"
 
 #define PROTO KC_SRC("scenes/prototype.cfg")
 
@@ -34,7 +34,6 @@ static int run(const char *const *sets, int n)
         fprintf(stderr, "%s\n", err);
         return 1;
     }
-    rp.pipe_radius = sc.def.pipe_radius;
     kc_observer ob = kc_replay_collect(&rp);
     int st = kc_scene_run_with(&sc, NULL, NULL, NULL, &ob, 1, &res, err, sizeof err);
     if (st) {
@@ -70,7 +69,8 @@ static void check_segments(void)
             for (int j = 0; j < N; j++) {
                 const double *B0 = g.v[i][0][j], *B1 = g.v[i][0][(j + 1) % N];
                 const double *T0 = g.v[i][1][j], *T1 = g.v[i][1][(j + 1) % N];
-                worst_edge = fmax(worst_edge, fmax(fabs(dist(B0, B1) - s->p.P), fabs(dist(T0, T1) - s->p.P)));
+                worst_edge = fmax(worst_edge,
+                                  fmax(fabs(dist(B0, B1) - s->p.P), fabs(dist(T0, T1) - s->p.P)));
                 worst_m = fmax(worst_m, fmax(fabs(dist(B0, T0) - mountain),
                                              fabs(dist(B0, T0) - kc_crease_at_alpha(s, a))));
                 worst_v = fmax(worst_v, fabs(dist(B0, T1) - valley));
@@ -82,8 +82,8 @@ static void check_segments(void)
         worst_end = fmax(worst_end, fabs(g.v[m.n - 1][1][0][0] - f->head));
     }
     printf("  %ld frames: edges within %.2g mm of P, mountain creases %.2g mm, valley %.2g mm, "
-           "plates %.2g mm, end plates %.2g mm\n", rp.n, worst_edge, worst_m, worst_v, worst_plate,
-           worst_end);
+           "plates %.2g mm, end plates %.2g mm\n",
+           rp.n, worst_edge, worst_m, worst_v, worst_plate, worst_end);
     CHECK(worst_edge < 1e-9);
     CHECK(worst_m < 1e-9);
     CHECK(worst_v < 1e-9);
@@ -139,7 +139,8 @@ static void check_tips(int elastic)
     }
     printf("  tips: free radius within %.2g mm of the anchor model; %ld touching: on the wall "
            "within %.2g mm, foam past the wall line within %.2g mm of the compression; sheet "
-           "length within %.2g\n", worst_free, touching, worst_wall, worst_comp, worst_sheet);
+           "length within %.2g\n",
+           worst_free, touching, worst_wall, worst_comp, worst_sheet);
     CHECK(worst_free < 1e-9);
     CHECK(worst_wall < 1e-9);
     CHECK(worst_comp < 1e-6);
@@ -158,15 +159,16 @@ static void test_elastic(void)
 
 static void test_rigid(void)
 {
-    const char *sets[] = {"drive.cycles=1", "anchors.0.model=\"rigid\"", "anchors.1.model=\"rigid\""};
+    const char *sets[] = {"drive.cycles=1", "anchors.0.model=\"rigid\"",
+                          "anchors.1.model=\"rigid\""};
     CHECK(run(sets, 3) == 0);
     CHECK(!m.tabs.t[0] && !m.tabs.t[1]);
     check_segments();
     check_tips(0);
 }
 
-/* frames: at most 1 / KC_REPLAY_FPS + one coarse step apart outside the jumps, every jump step at least
- * KC_REPLAY_SNAP_DT apart, the first and the last step */
+/* frames: at most 1 / KC_REPLAY_FPS + one coarse step apart outside the jumps, every jump step at
+ * least KC_REPLAY_SNAP_DT apart, the first and the last step */
 static void test_thinning(void)
 {
     const char *sets[] = {"drive.cycles=2"};

@@ -371,7 +371,6 @@ static int cmd_run(int argc, char **argv)
     kc_run_result r;
     static kc_trace steps;
     static kc_replay frames;
-    frames.pipe_radius = sc.def.pipe_radius;
     kc_observer replay_obs = kc_replay_collect(&frames);
     int want_frames = animate || a.frame;
     int st = kc_scene_run_with(&sc, NULL, trace ? trace->f : NULL, plot && !a.frame ? &steps : NULL,

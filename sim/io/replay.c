@@ -1,8 +1,8 @@
 /* The 3D replay: frames, geometry, the HTML page (see replay.h). */
 #include "sim/io/replay.h"
 
-#include <math.h>
 #include <gsl/gsl_math.h> /* M_PI */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
@@ -50,8 +50,9 @@ static int replay_step(void *user, const kc_step *s)
     int n = s->n_segments < KC_CHAIN_MAX ? s->n_segments : KC_CHAIN_MAX;
     for (int i = 0; i < n; i++) {
         f.l[i] = s->l[i];
-        f.state[i] = !s->contact[i] ? KC_TIP_FREE
-                     : (s->sliding >> i) & 1u ? KC_TIP_SLIDE : KC_TIP_STICK;
+        f.state[i] = !s->contact[i]           ? KC_TIP_FREE
+                     : (s->sliding >> i) & 1u ? KC_TIP_SLIDE
+                                              : KC_TIP_STICK;
     }
     for (int k = 0; k <= n; k++)
         f.plate_angle[k] = s->theta + (s->shape ? s->shape->plate_angle[k] : 0.0);
@@ -106,8 +107,7 @@ long kc_replay_find(const kc_replay *rp, double t)
 
 /* ---- the robot */
 
-int kc_replay_model_init(kc_replay_model *m, const kc_def *d, const kc_run_result *r,
-                         kc_error *err)
+int kc_replay_model_init(kc_replay_model *m, const kc_def *d, const kc_run_result *r, kc_error *err)
 {
     memset(m, 0, sizeof *m);
     m->n = d->n_segments;
@@ -217,7 +217,8 @@ static int anchor_geometry(const kc_replay_model *m, int t, double l, double she
     }
     for (int b = 0; b < 8; b++) {
         double along = (b & 1) ? a->foam_length : 0.0;
-        double nn = ((b & 2) ? 0.5 : -0.5) * a->foam_thick, ee = ((b & 4) ? 0.5 : -0.5) * a->foam_width;
+        double nn = ((b & 2) ? 0.5 : -0.5) * a->foam_thick,
+               ee = ((b & 4) ? 0.5 : -0.5) * a->foam_width;
         for (int c = 0; c < 3; c++)
             foam[b][c] = base[c] + along * dir[c] + nn * nrm[c] + ee * e[c];
     }
@@ -242,8 +243,8 @@ int kc_replay_geometry(const kc_replay_model *m, const kc_replay_frame *f, kc_re
     for (int t = 0; t < m->n_tips; t++) {
         int i = m->tip_seg[t];
         double sheet[KC_REPLAY_SHEET][3], foam[8][3], tip[3];
-        int st = anchor_geometry(m, t, f->l[i], sheet, foam, tip, &g->tip_radius[t],
-                                 &g->compression[t]);
+        int st =
+            anchor_geometry(m, t, f->l[i], sheet, foam, tip, &g->tip_radius[t], &g->compression[t]);
         if (st)
             return st;
         for (int q = 0; q < KC_REPLAY_SHEET; q++)
@@ -309,7 +310,7 @@ int kc_replay_write_html(FILE *out, const kc_replay_model *m, const kc_replay *r
                          const char *title, char *err, size_t n)
 {
     int np = kc_replay_n_points(m);
-    double (*p)[3] = malloc((size_t)np * sizeof *p);
+    double(*p)[3] = malloc((size_t)np * sizeof *p);
     kc_replay_geom *g = malloc(sizeof *g);
     if (!p || !g) {
         free(p);
@@ -319,11 +320,14 @@ int kc_replay_write_html(FILE *out, const kc_replay_model *m, const kc_replay *r
     }
     put_chunks(out, kc_viewer_page_head);
     fputs("{\"format\":\"kresling-crawl replay 1\",\"units\":{\"length\":\"mm\",\"time\":\"s\","
-          "\"angle\":\"rad\"},\"title\":", out);
+          "\"angle\":\"rad\"},\"title\":",
+          out);
     put_json_string(out, title);
-    fprintf(out, ",\"pipe_radius\":%.6g,\"fps\":%g,\"sheet_points\":%d,\"point_unit\":%g,"
-            "\"segments\":[", isnan(m->pipe_radius) ? 0.0 : m->pipe_radius, KC_REPLAY_FPS,
-            KC_REPLAY_SHEET, KC_REPLAY_HTML_UNIT);
+    fprintf(out,
+            ",\"pipe_radius\":%.6g,\"fps\":%g,\"sheet_points\":%d,\"point_unit\":%g,"
+            "\"segments\":[",
+            isnan(m->pipe_radius) ? 0.0 : m->pipe_radius, KC_REPLAY_FPS, KC_REPLAY_SHEET,
+            KC_REPLAY_HTML_UNIT);
     for (int i = 0; i < m->n; i++)
         fprintf(out, "%s{\"N\":%d,\"anchors\":%d,\"elastic\":%s}", i ? "," : "", m->seg[i].p.N,
                 m->anc[i].count, m->tabs.t[i] ? "true" : "false");
@@ -337,8 +341,10 @@ int kc_replay_write_html(FILE *out, const kc_replay_model *m, const kc_replay *r
         if ((st = kc_replay_geometry(m, f, g)))
             break;
         kc_replay_points(m, g, p);
-        fprintf(out, "%s\n{\"t\":%.4f,\"phase\":%d,\"cycle\":%d,\"head\":%.3f,\"tail\":%.3f,"
-                     "\"state\":[", k ? "," : "", f->t, f->phase, f->cycle, f->head, f->tail);
+        fprintf(out,
+                "%s\n{\"t\":%.4f,\"phase\":%d,\"cycle\":%d,\"head\":%.3f,\"tail\":%.3f,"
+                "\"state\":[",
+                k ? "," : "", f->t, f->phase, f->cycle, f->head, f->tail);
         for (int i = 0; i < m->n; i++)
             fprintf(out, "%s%d", i ? "," : "", f->state[i]);
         fputs("],\"p\":[", out);
@@ -384,14 +390,15 @@ int kc_replay_save(const kc_def *d, const kc_run_result *r, kc_replay *rp, int f
     else if (!st && rp->n == 0)
         snprintf(err, n, "--animate: the run took no steps"), st = KC_EDOM;
     else if (!st)
-        st = fmt == KC_REPLAY_HTML ? kc_replay_write_html(out, &m, rp, title, err, n)
-                                   : kc_replay_write_gltf(out, fmt == KC_REPLAY_GLB, &m, rp, err, n);
+        st = fmt == KC_REPLAY_HTML
+                 ? kc_replay_write_html(out, &m, rp, title, err, n)
+                 : kc_replay_write_gltf(out, fmt == KC_REPLAY_GLB, &m, rp, err, n);
     kc_replay_model_free(&m);
     return st;
 }
 
-int kc_replay_still(const kc_def *d, const kc_run_result *r, kc_replay *rp, double t,
-                    kc_out *out, char *err, size_t n)
+int kc_replay_still(const kc_def *d, const kc_run_result *r, kc_replay *rp, double t, kc_out *out,
+                    char *err, size_t n)
 {
     static kc_replay_model m;
     kc_error e;

@@ -17,10 +17,10 @@
 #include "sim/engine/engine.h"
 #include "sim/io/output.h"
 
-#define KC_REPLAY_FPS 25.0     /* frames per simulated second, outside the jumps */
-#define KC_REPLAY_SNAP_DT 2e-3 /* s, smallest spacing of the frames kept in the jumps */
-#define KC_REPLAY_SHEET 5      /* points drawn along each connector sheet */
-#define KC_REPLAY_MAX_N 64     /* polygon sides (the schema's limit of segments.*.N) */
+#define KC_REPLAY_FPS 25.0      /* frames per simulated second, outside the jumps */
+#define KC_REPLAY_SNAP_DT 2e-3  /* s, smallest spacing of the frames kept in the jumps */
+#define KC_REPLAY_SHEET 5       /* points drawn along each connector sheet */
+#define KC_REPLAY_MAX_N 64      /* polygon sides (the schema's limit of segments.*.N) */
 #define KC_REPLAY_HTML_UNIT 0.1 /* mm: the page's points are integers of this (frame "p") */
 
 /* Contact states of a tip (colours of the replay) */
@@ -28,12 +28,12 @@ enum { KC_TIP_FREE, KC_TIP_STICK, KC_TIP_SLIDE };
 
 /* One frame: the step's state, as the engine reported it. */
 typedef struct {
-    double t;                            /* s */
-    int phase, cycle;                    /* 0..3 (I..IV), 0-based */
-    double tail, head, theta;            /* mm, mm, rad */
-    double l[KC_CHAIN_MAX];              /* mm, segment lengths */
-    double plate_angle[KC_MAX_PLATES];   /* rad, the plates' world turn about the axis */
-    int state[KC_CHAIN_MAX];             /* per segment: KC_TIP_FREE, _STICK, _SLIDE */
+    double t;                          /* s */
+    int phase, cycle;                  /* 0..3 (I..IV), 0-based */
+    double tail, head, theta;          /* mm, mm, rad */
+    double l[KC_CHAIN_MAX];            /* mm, segment lengths */
+    double plate_angle[KC_MAX_PLATES]; /* rad, the plates' world turn about the axis */
+    int state[KC_CHAIN_MAX];           /* per segment: KC_TIP_FREE, _STICK, _SLIDE */
 } kc_replay_frame;
 
 /* The frames of a run, thinned: the first step at or after each multiple of 1 / KC_REPLAY_FPS s
@@ -44,13 +44,12 @@ typedef struct {
     long n, cap;
     kc_replay_frame *f;
     int n_segments;
-    double pipe_radius;  /* mm, for the tips' contact test (+inf: no pipe) */
-    double t_next;       /* s, private: when the next frame is due */
-    int last_phase;      /* private */
+    double t_next;           /* s, private: when the next frame is due */
+    int last_phase;          /* private */
     kc_replay_frame pending; /* private: the last step seen, kept at the end */
     int has_pending;
 } kc_replay;
-/* The observer filling rp (zeroed first; pipe_radius set); KC_ENOMEM stops the run. */
+/* The observer filling rp (zeroed first); KC_ENOMEM stops the run. */
 kc_observer kc_replay_collect(kc_replay *rp);
 /* Close the collection: keep the run's last step. */
 int kc_replay_finish(kc_replay *rp);
@@ -65,8 +64,8 @@ typedef struct {
     kc_segment seg[KC_CHAIN_MAX];
     kc_anchor_params anc[KC_CHAIN_MAX];
     kc_anchor_tables tabs;
-    double pipe_radius;   /* mm, NAN: no pipe */
-    int n_tips;           /* anchors of all segments, in segment order */
+    double pipe_radius; /* mm, NAN: no pipe */
+    int n_tips;         /* anchors of all segments, in segment order */
     int tip_seg[KC_MAX_TIPS], tip_k[KC_MAX_TIPS];
 } kc_replay_model;
 int kc_replay_model_init(kc_replay_model *m, const kc_def *d, const kc_run_result *r,
@@ -75,8 +74,8 @@ void kc_replay_model_free(kc_replay_model *m);
 
 /* The geometry of one frame, world frame (mm). */
 typedef struct {
-    double v[KC_CHAIN_MAX][2][KC_REPLAY_MAX_N][3];   /* bottom (0), top (1) polygon vertices */
-    double sheet[KC_MAX_TIPS][KC_REPLAY_SHEET][3];   /* along each sheet, hinge to tip */
+    double v[KC_CHAIN_MAX][2][KC_REPLAY_MAX_N][3]; /* bottom (0), top (1) polygon vertices */
+    double sheet[KC_MAX_TIPS][KC_REPLAY_SHEET][3]; /* along each sheet, hinge to tip */
     double foam[KC_MAX_TIPS][8][3];  /* foam corners: bit 0 far end, bit 1 +normal, bit 2 +e */
     double tip[KC_MAX_TIPS][3];      /* contact point (rigid: the tip of anchor.h; elastic:
                                         the wall's resultant, model/elastic.h) */
@@ -114,7 +113,7 @@ int kc_replay_format(const char *file, char *err, size_t n);
  * to out (title: shown on the page), or the still at time t (s) to a named kc_out (PLplot). */
 int kc_replay_save(const kc_def *d, const kc_run_result *r, kc_replay *rp, int fmt, FILE *out,
                    const char *title, char *err, size_t n);
-int kc_replay_still(const kc_def *d, const kc_run_result *r, kc_replay *rp, double t,
-                    kc_out *out, char *err, size_t n);
+int kc_replay_still(const kc_def *d, const kc_run_result *r, kc_replay *rp, double t, kc_out *out,
+                    char *err, size_t n);
 
 #endif

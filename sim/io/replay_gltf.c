@@ -12,9 +12,9 @@
  * (a colour in the HTML page) is not in the glTF file: materials are not animated. */
 #include "sim/io/replay.h"
 
+#include <gsl/gsl_math.h> /* M_PI */
 #include <jansson.h>
 #include <math.h>
-#include <gsl/gsl_math.h> /* M_PI */
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -82,11 +82,11 @@ enum { FLOAT = 5126, UINT = 5125, ARRAY_BUFFER = 34962, ELEMENT_BUFFER = 34963 }
 static size_t vec3_accessor(json_t *acc, size_t bv, size_t off, int count, const float *mn,
                             const float *mx)
 {
-    return accessor(acc, json_pack("{s:I,s:I,s:i,s:i,s:s,s:[f,f,f],s:[f,f,f]}", "bufferView",
-                                   (json_int_t)bv, "byteOffset", (json_int_t)off, "componentType",
-                                   FLOAT, "count", count, "type", "VEC3", "min", (double)mn[0],
-                                   (double)mn[1], (double)mn[2], "max", (double)mx[0],
-                                   (double)mx[1], (double)mx[2]));
+    return accessor(acc,
+                    json_pack("{s:I,s:I,s:i,s:i,s:s,s:[f,f,f],s:[f,f,f]}", "bufferView",
+                              (json_int_t)bv, "byteOffset", (json_int_t)off, "componentType", FLOAT,
+                              "count", count, "type", "VEC3", "min", (double)mn[0], (double)mn[1],
+                              (double)mn[2], "max", (double)mx[0], (double)mx[1], (double)mx[2]));
 }
 
 /* index list of the primitives */
@@ -114,14 +114,14 @@ static const struct {
     const char *name;
     int mode; /* 4 triangles, 1 lines */
     int material;
-} prim_kind[P_N] = {{"facets", 4, 0}, {"plates", 4, 1}, {"foam", 4, 2}, {"mountain", 1, 3},
-                    {"valley", 1, 4}, {"edges", 1, 5}, {"sheets", 1, 5}};
-static const double material_rgba[7][4] = {
-    {0.95, 0.84, 0.61, 1.0}, {0.50, 0.55, 0.60, 1.0}, {0.35, 0.62, 0.35, 1.0},
-    {0.75, 0.22, 0.17, 1.0}, {0.18, 0.37, 0.79, 1.0}, {0.13, 0.13, 0.13, 1.0},
-    {0.72, 0.77, 0.80, 0.35}};
-static const char *const material_name[7] = {"paper", "plate", "foam", "mountain crease",
-                                             "valley crease", "edge", "pipe"};
+} prim_kind[P_N] = {{"facets", 4, 0}, {"plates", 4, 1}, {"foam", 4, 2},  {"mountain", 1, 3},
+                    {"valley", 1, 4}, {"edges", 1, 5},  {"sheets", 1, 5}};
+static const double material_rgba[7][4] = {{0.95, 0.84, 0.61, 1.0}, {0.50, 0.55, 0.60, 1.0},
+                                           {0.35, 0.62, 0.35, 1.0}, {0.75, 0.22, 0.17, 1.0},
+                                           {0.18, 0.37, 0.79, 1.0}, {0.13, 0.13, 0.13, 1.0},
+                                           {0.72, 0.77, 0.80, 0.35}};
+static const char *const material_name[7] = {"paper",         "plate", "foam", "mountain crease",
+                                             "valley crease", "edge",  "pipe"};
 
 /* the primitives' indices into a frame's points */
 static int indices(const kc_replay_model *m, ilist L[P_N])
@@ -191,14 +191,14 @@ int kc_replay_write_gltf(FILE *out, int binary, const kc_replay_model *m, const 
     bytes B = {0};
     ilist L[P_N];
     memset(L, 0, sizeof L);
-    double (*p)[3] = malloc((size_t)np * sizeof *p), (*p0)[3] = malloc((size_t)np * sizeof *p0);
+    double(*p)[3] = malloc((size_t)np * sizeof *p), (*p0)[3] = malloc((size_t)np * sizeof *p0);
     kc_replay_geom *g = malloc(sizeof *g);
     json_t *doc = json_object(), *views = json_array(), *acc = json_array();
     char *text = NULL;
     if (!p || !p0 || !g || !doc || !views || !acc || indices(m, L) || K > 46340) {
         st = K > 46340 ? KC_EDOM : KC_ENOMEM;
-        snprintf(err, n, "--animate: %s", st == KC_EDOM ? "more than 46340 frames for glTF"
-                                                        : "out of memory");
+        snprintf(err, n, "--animate: %s",
+                 st == KC_EDOM ? "more than 46340 frames for glTF" : "out of memory");
         goto done;
     }
     /* frame 0, then each frame's displacement from it */
@@ -217,7 +217,7 @@ int kc_replay_write_gltf(FILE *out, int binary, const kc_replay_model *m, const 
     size_t a_base = vec3_accessor(acc, bv_base, 0, np, mn, mx);
     size_t s1 = B.n;
     json_t *targets = json_array();
-    float (*tmn)[3] = malloc((size_t)K * sizeof *tmn), (*tmx)[3] = malloc((size_t)K * sizeof *tmx);
+    float(*tmn)[3] = malloc((size_t)K * sizeof *tmn), (*tmx)[3] = malloc((size_t)K * sizeof *tmx);
     if (!targets || !tmn || !tmx) {
         free(tmn);
         free(tmx);
@@ -243,8 +243,10 @@ int kc_replay_write_gltf(FILE *out, int binary, const kc_replay_model *m, const 
     }
     size_t bv_t = view(views, s1, B.n, ARRAY_BUFFER);
     for (long k = 0; k < K && !st; k++)
-        json_array_append_new(targets, json_pack("{s:I}", "POSITION",
-                                                 (json_int_t)vec3_accessor(acc, bv_t, (size_t)k * (size_t)np * 12, np, tmn[k], tmx[k])));
+        json_array_append_new(
+            targets, json_pack("{s:I}", "POSITION",
+                               (json_int_t)vec3_accessor(acc, bv_t, (size_t)k * (size_t)np * 12, np,
+                                                         tmn[k], tmx[k])));
     free(tmn);
     free(tmx);
     if (st) {
@@ -277,7 +279,8 @@ int kc_replay_write_gltf(FILE *out, int binary, const kc_replay_model *m, const 
     if (Rp > 0)
         for (int k = 0; k <= 2 * PIPE_K + 1; k++) {
             double a = M_PI + M_PI * (k / 2) / PIPE_K;
-            float v[3] = {(float)(k & 1 ? x1 : x0), (float)(Rp * cos(a)), (float)fmin(0.0, Rp * sin(a))};
+            float v[3] = {(float)(k & 1 ? x1 : x0), (float)(Rp * cos(a)),
+                          (float)fmin(0.0, Rp * sin(a))};
             put(&B, v, sizeof v);
             for (int c = 0; c < 3; c++)
                 pmn[c] = fminf(pmn[c], v[c]), pmx[c] = fmaxf(pmx[c], v[c]);
@@ -307,10 +310,11 @@ int kc_replay_write_gltf(FILE *out, int binary, const kc_replay_model *m, const 
         size_t ai = accessor(acc, json_pack("{s:I,s:I,s:i,s:i,s:s}", "bufferView", (json_int_t)bv_i,
                                             "byteOffset", (json_int_t)off[k], "componentType", UINT,
                                             "count", L[k].n, "type", "SCALAR"));
-        json_array_append_new(prims, json_pack("{s:{s:I},s:I,s:i,s:i,s:O}", "attributes",
-                                               "POSITION", (json_int_t)a_base, "indices",
-                                               (json_int_t)ai, "mode", prim_kind[k].mode,
-                                               "material", prim_kind[k].material, "targets", targets));
+        json_array_append_new(prims,
+                              json_pack("{s:{s:I},s:I,s:i,s:i,s:O}", "attributes", "POSITION",
+                                        (json_int_t)a_base, "indices", (json_int_t)ai, "mode",
+                                        prim_kind[k].mode, "material", prim_kind[k].material,
+                                        "targets", targets));
     }
     json_t *names = json_array();
     for (long k = 0; k < K; k++) {
@@ -328,24 +332,23 @@ int kc_replay_write_gltf(FILE *out, int binary, const kc_replay_model *m, const 
         size_t ai = accessor(acc, json_pack("{s:I,s:I,s:i,s:i,s:s}", "bufferView", (json_int_t)bv_i,
                                             "byteOffset", (json_int_t)off_pipe, "componentType",
                                             UINT, "count", 6 * PIPE_K, "type", "SCALAR"));
-        json_array_append_new(meshes, json_pack("{s:s,s:[{s:{s:I},s:I,s:i}]}", "name", "pipe (far half)",
-                                                "primitives", "attributes", "POSITION",
-                                                (json_int_t)ap, "indices", (json_int_t)ai,
-                                                "material", 6));
+        json_array_append_new(meshes,
+                              json_pack("{s:s,s:[{s:{s:I},s:I,s:i}]}", "name", "pipe (far half)",
+                                        "primitives", "attributes", "POSITION", (json_int_t)ap,
+                                        "indices", (json_int_t)ai, "material", 6));
         json_array_append_new(nodes, json_pack("{s:s,s:i}", "name", "pipe", "mesh", 1));
-        json_array_append_new(json_object_get(json_array_get(nodes, 0), "children"), json_integer(2));
+        json_array_append_new(json_object_get(json_array_get(nodes, 0), "children"),
+                              json_integer(2));
     }
-    size_t a_time = accessor(acc, json_pack("{s:I,s:i,s:I,s:s,s:[f],s:[f]}", "bufferView",
-                                            (json_int_t)bv_time, "componentType", FLOAT, "count",
-                                            (json_int_t)K, "type", "SCALAR", "min",
-                                            (double)(float)rp->f[0].t, "max",
-                                            (double)(float)rp->f[K - 1].t));
-    size_t a_w = accessor(acc, json_pack("{s:i,s:I,s:s,s:{s:I,s:{s:I,s:i},s:{s:I}}}",
-                                         "componentType", FLOAT, "count", (json_int_t)(K * K),
-                                         "type", "SCALAR", "sparse", "count", (json_int_t)K,
-                                         "indices", "bufferView", (json_int_t)bv_si,
-                                         "componentType", UINT, "values", "bufferView",
-                                         (json_int_t)bv_sv));
+    size_t a_time = accessor(
+        acc, json_pack("{s:I,s:i,s:I,s:s,s:[f],s:[f]}", "bufferView", (json_int_t)bv_time,
+                       "componentType", FLOAT, "count", (json_int_t)K, "type", "SCALAR", "min",
+                       (double)(float)rp->f[0].t, "max", (double)(float)rp->f[K - 1].t));
+    size_t a_w =
+        accessor(acc, json_pack("{s:i,s:I,s:s,s:{s:I,s:{s:I,s:i},s:{s:I}}}", "componentType", FLOAT,
+                                "count", (json_int_t)(K * K), "type", "SCALAR", "sparse", "count",
+                                (json_int_t)K, "indices", "bufferView", (json_int_t)bv_si,
+                                "componentType", UINT, "values", "bufferView", (json_int_t)bv_sv));
     json_t *mats = json_array();
     for (int k = 0; k < 7; k++) {
         json_t *mt = json_pack("{s:s,s:{s:[f,f,f,f],s:f,s:f},s:b}", "name", material_name[k],
@@ -356,8 +359,9 @@ int kc_replay_write_gltf(FILE *out, int binary, const kc_replay_model *m, const 
             json_object_set_new(mt, "alphaMode", json_string("BLEND"));
         json_array_append_new(mats, mt);
     }
-    json_object_set_new(doc, "asset", json_pack("{s:s,s:s}", "version", "2.0", "generator",
-                                                "kresling-crawl (crawl run --animate)"));
+    json_object_set_new(doc, "asset",
+                        json_pack("{s:s,s:s}", "version", "2.0", "generator",
+                                  "kresling-crawl (crawl run --animate)"));
     json_object_set_new(doc, "scene", json_integer(0));
     json_object_set_new(doc, "scenes", json_pack("[{s:s,s:[i]}]", "name", "replay", "nodes", 0));
     json_object_set_new(doc, "nodes", nodes);

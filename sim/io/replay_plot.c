@@ -5,8 +5,8 @@
  * faces they border), each face shaded by its normal's angle to the light. */
 #include "sim/io/replay.h"
 
-#include <math.h>
 #include <gsl/gsl_math.h> /* M_PI */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -19,7 +19,7 @@
 
 typedef struct {
     double depth;
-    int n;           /* 2: a line, 3: a triangle */
+    int n; /* 2: a line, 3: a triangle */
     double x[3], y[3];
     unsigned char rgb[3];
 } item;
@@ -109,8 +109,10 @@ static int scene_items(canvas *cv, const kc_replay_model *m, const kc_replay_fra
         for (double x = x0; x < x1 && !st; x += 10.0)
             for (int k = 0; k < 24 && !st; k++) {
                 double a0 = M_PI + M_PI * k / 24, a1 = M_PI + M_PI * (k + 1) / 24;
-                double P[4][3] = {{x, Rp * cos(a0), Rp * sin(a0)}, {x + 10, Rp * cos(a0), Rp * sin(a0)},
-                                  {x + 10, Rp * cos(a1), Rp * sin(a1)}, {x, Rp * cos(a1), Rp * sin(a1)}};
+                double P[4][3] = {{x, Rp * cos(a0), Rp * sin(a0)},
+                                  {x + 10, Rp * cos(a0), Rp * sin(a0)},
+                                  {x + 10, Rp * cos(a1), Rp * sin(a1)},
+                                  {x, Rp * cos(a1), Rp * sin(a1)}};
                 st = tri(cv, P[0], P[1], P[2], PIPE);
                 if (!st)
                     st = tri(cv, P[0], P[2], P[3], PIPE);
@@ -204,8 +206,10 @@ int kc_replay_plot(kc_out *out, const kc_replay_model *m, const kc_replay *rp, l
         return st;
     }
     char title[200];
-    snprintf(title, sizeof title, "crawl run: t = %.3f s, cycle %d, phase %s; head %.1f mm, "
-             "tail %.1f mm", f->t, f->cycle + 1, kc_phases[f->phase & 3].name, f->head, f->tail);
+    snprintf(title, sizeof title,
+             "crawl run: t = %.3f s, cycle %d, phase %s; head %.1f mm, "
+             "tail %.1f mm",
+             f->t, f->cycle + 1, kc_phases[f->phase & 3].name, f->head, f->tail);
     kc_pl_page_title(title);
     plvpor(0.0, 1.0, 0.0, 0.94);
     plwind(-w, w, -h, h);
