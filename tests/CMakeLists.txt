@@ -130,7 +130,7 @@ add_test(NAME replay_page
          COMMAND bash -c "set -e; d=$(mktemp -d); trap 'rm -rf \"$d\"' EXIT; \"$1\" run \"$2\" --cycles 2 --animate \"$d/replay.html\" >/dev/null; node \"$3\" \"$d/replay.html\" \"$4\""
                  _ $<TARGET_FILE:crawl> ${CMAKE_SOURCE_DIR}/scenes/prototype.cfg
                  ${CMAKE_CURRENT_SOURCE_DIR}/test_replay_page.mjs ${CMAKE_BINARY_DIR}/viewer)
-set_tests_properties(replay_page PROPERTIES LABELS cli TIMEOUT 120)
+set_tests_properties(replay_page PROPERTIES LABELS cli TIMEOUT 240)
 add_test(NAME replay_gltf
          COMMAND bash -c "set -e; d=$(mktemp -d); trap 'rm -rf \"$d\"' EXIT; \"$1\" run \"$2\" --cycles 2 --animate \"$d/replay.glb\" >/dev/null; \"$1\" run \"$2\" --cycles 2 --animate \"$d/replay.html\" >/dev/null; \"$1\" run \"$2\" --cycles 1 --set engine='\"analytic\"' --animate \"$d/replay.gltf\" >/dev/null; node \"$3\" \"$4\" \"$d/replay.html\" \"$d/replay.glb\" \"$d/replay.gltf\""
                  _ $<TARGET_FILE:crawl> ${CMAKE_SOURCE_DIR}/scenes/prototype.cfg

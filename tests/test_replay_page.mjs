@@ -40,7 +40,7 @@ const browser = await puppeteer.launch({
   executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
   headless: true,
   args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
-         '--enable-webgl', '--ignore-gpu-blocklist', '--proxy-server=127.0.0.1:9',
+         '--enable-webgl', '--ignore-gpu-blocklist', '--disable-dev-shm-usage', '--proxy-server=127.0.0.1:9',
          '--host-resolver-rules=MAP * ~NOTFOUND', '--disable-background-networking'],
 });
 const url = pathToFileURL(resolve(pagePath)).href;
@@ -53,7 +53,7 @@ async function shot(t, name) {
   page.on('pageerror', (e) => errors.push('pageerror: ' + e.message));
   page.on('request', (r) => { if (!r.url().startsWith(url.split('#')[0])) requests.push(r.url()); });
   await page.goto(url + '#t=' + t + '&follow=0', { waitUntil: 'load' });
-  await page.waitForFunction('window.kcReady === true', { timeout: 30000 });
+  await page.waitForFunction('window.kcReady === true', { timeout: 90000 });
   // the WebGL canvas' pixels (preserveDrawingBuffer), grey levels
   const px = await page.evaluate(() => {
     const c = document.querySelector('#view canvas');

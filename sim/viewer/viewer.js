@@ -73,6 +73,38 @@
     foams.push(part(tri, (g) => new THREE.Mesh(g, new THREE.MeshLambertMaterial({ color: 0x9a9a9a, side: THREE.DoubleSide }))));
   });
   part(sheets, (g) => new THREE.LineSegments(g, new THREE.LineBasicMaterial({ color: 0x333333 })));
+  /* the sheets as strips as wide as the foam (along the hinge: foam corner 4 - corner 0) */
+  const ribbon = new THREE.BufferAttribute(new Float32Array(D.tips.length * NS * 6), 3);
+  ribbon.setUsage(THREE.DynamicDrawUsage);
+  const ribbonIdx = [];
+  D.tips.forEach((seg, t) => {
+    for (let q = 0; q + 1 < NS; q++) {
+      const a = 2 * (t * NS + q);
+      ribbonIdx.push(a, a + 1, a + 3, a, a + 3, a + 2);
+    }
+  });
+  const ribbonGeo = new THREE.BufferGeometry();
+  ribbonGeo.setAttribute('position', ribbon);
+  ribbonGeo.setIndex(ribbonIdx);
+  const ribbonMesh = new THREE.Mesh(ribbonGeo, new THREE.MeshLambertMaterial({ color: 0xd8d2c0, side: THREE.DoubleSide }));
+  ribbonMesh.frustumCulled = false;
+  scene.add(ribbonMesh);
+  function updateRibbons() {
+    const P = pos.array, R = ribbon.array;
+    D.tips.forEach((seg, t) => {
+      const b = tipBase[t], c0 = 3 * (b + NS), c4 = 3 * (b + NS + 4);
+      for (let q = 0; q < NS; q++) {
+        const o = 3 * (b + q), r = 6 * (t * NS + q);
+        for (let c = 0; c < 3; c++) {
+          const h = 0.5 * (P[c4 + c] - P[c0 + c]);
+          R[r + c] = P[o + c] - h;
+          R[r + 3 + c] = P[o + c] + h;
+        }
+      }
+    });
+    ribbon.needsUpdate = true;
+    ribbonGeo.computeVertexNormals();
+  }
   const tipDots = D.tips.map(() => {
     const m = new THREE.Mesh(new THREE.SphereGeometry(2, 12, 8), new THREE.MeshLambertMaterial({ color: 0x9a9a9a }));
     scene.add(m);
@@ -168,6 +200,7 @@
     for (let q = 0; q < f.p.length; q++) pos.array[q] = U * f.p[q];
     pos.needsUpdate = true;
     facetMesh.geometry.computeVertexNormals();
+    updateRibbons();
     D.tips.forEach((seg, t) => {
       const c = STATE_COLOR[f.state[seg]];
       foams[t].material.color.setHex(c);
