@@ -145,3 +145,8 @@ if(KC_SANITIZE_TESTS)
            bash ${CMAKE_CURRENT_SOURCE_DIR}/test_replay_cli.sh)
   set_tests_properties(replay_cli_san PROPERTIES ENVIRONMENT "${KC_LSAN_ENV}" LABELS "cli;san")
 endif()
+# Without npm the configuration stops, saying why and what to install.
+add_test(NAME replay_no_npm
+         COMMAND bash -c "d=$(mktemp -d); trap 'rm -rf \"$d\"' EXIT; ! cmake -S \"$1\" -B \"$d\" -DKC_NPM=KC_NPM-NOTFOUND >\"$d.log\" 2>&1 && grep -q 'npm or node not found: the 3D replay' \"$d.log\"; rc=$?; rm -f \"$d.log\"; exit $rc"
+                 _ ${CMAKE_SOURCE_DIR})
+set_tests_properties(replay_no_npm PROPERTIES LABELS unit)
