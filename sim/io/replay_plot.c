@@ -2,7 +2,8 @@
  * triangles (facets, plates, foam blocks, the pipe's far half) and lines (creases, polygon
  * edges, sheets) projected with the HTML page's default camera and drawn by PLplot back to
  * front (painter's algorithm: sorted by their mean depth; the lines a little in front of the
- * faces they border), each face shaded by its normal's angle to the light. */
+ * faces they border), each face shaded by its normal's angle to the light; the sheets as
+ * strips as wide as the foam. */
 #include "sim/io/replay.h"
 
 #include <gsl/gsl_math.h> /* M_PI */
@@ -82,8 +83,9 @@ static int farther_first(const void *a, const void *b)
 }
 
 static const double PAPER[3] = {0.95, 0.84, 0.61}, PLATE[3] = {0.5, 0.55, 0.6},
-                    PIPE[3] = {0.86, 0.89, 0.91}, MOUNTAIN[3] = {0.75, 0.22, 0.17},
-                    VALLEY[3] = {0.18, 0.37, 0.79}, EDGE[3] = {0.13, 0.13, 0.13},
+                    PIPE[3] = {0.86, 0.89, 0.91}, SHEET[3] = {0.85, 0.82, 0.75},
+                    MOUNTAIN[3] = {0.75, 0.22, 0.17}, VALLEY[3] = {0.18, 0.37, 0.79},
+                    EDGE[3] = {0.13, 0.13, 0.13},
                     STATE[3][3] = {{0.6, 0.6, 0.6}, {0.12, 0.62, 0.23}, {0.88, 0.2, 0.12}};
 
 static int tri(canvas *cv, const double *a, const double *b, const double *c, const double *rgb)
@@ -143,8 +145,20 @@ static int scene_items(canvas *cv, const kc_replay_model *m, const kc_replay_fra
     for (int t = 0; t < m->n_tips && !st; t++) {
         const double *rgb = STATE[f->state[m->tip_seg[t]]];
         const double(*c)[3] = g->foam[t];
-        for (int q = 0; q + 1 < KC_REPLAY_SHEET && !st; q++)
-            st = seg(cv, g->sheet[t][q], g->sheet[t][q + 1], EDGE);
+        double h[3]; /* the sheet as a strip as wide as the foam (corner 4 - corner 0: along e) */
+        for (int k = 0; k < 3; k++)
+            h[k] = 0.5 * (c[4][k] - c[0][k]);
+        for (int q = 0; q + 1 < KC_REPLAY_SHEET && !st; q++) {
+            double P[4][3];
+            for (int k = 0; k < 3; k++) {
+                P[0][k] = g->sheet[t][q][k] - h[k];
+                P[1][k] = g->sheet[t][q][k] + h[k];
+                P[2][k] = g->sheet[t][q + 1][k] + h[k];
+                P[3][k] = g->sheet[t][q + 1][k] - h[k];
+            }
+            st = tri(cv, P[0], P[1], P[2], SHEET);
+            st = st ? st : tri(cv, P[0], P[2], P[3], SHEET);
+        }
         for (int b = 0; b < 6 && !st; b++) {
             st = tri(cv, c[box[b][0]], c[box[b][1]], c[box[b][2]], rgb);
             st = st ? st : tri(cv, c[box[b][0]], c[box[b][2]], c[box[b][3]], rgb);
