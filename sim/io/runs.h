@@ -19,5 +19,9 @@ int kc_scene_error(const kc_scene *sc, const kc_error *e, char *err, size_t n);
  * kc_engine_run's status, with its error located by kc_scene_error. */
 int kc_scene_run(const kc_scene *sc, kc_engine *eng, FILE *trace, kc_trace *collect,
                  kc_run_result *r, char *err, size_t n);
+/* kc_scene_run with one more observer (extra: NULL for none) and the error as a kc_error: the
+ * status, the engine's key and kc_scene_run's located message. */
+int kc_scene_run_e(const kc_scene *sc, kc_engine *eng, FILE *trace, kc_trace *collect,
+                   kc_observer *extra, kc_run_result *r, kc_error *err);
 
 #endif

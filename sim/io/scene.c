@@ -25,9 +25,11 @@
 typedef struct {
     kc_scene *sc;
     kc_def *d; /* &sc->def */
-    const char *file; /* as given */
+    const char *file; /* as given (the scene's name in messages when text is set) */
+    const char *text; /* the scene itself, or NULL: read file */
     char *err;
     size_t errlen;
+    char *key;        /* NULL, or KC_ERROR_KEY bytes for the failing key ("" : none) */
 } load_ctx;
 
 /* ---- error reporting ---- */
@@ -38,6 +40,8 @@ static int fail_v(const load_ctx *c, const char *loc, const char *key, const cha
 {
     char problem[TEXT_MAX];
     vsnprintf(problem, sizeof problem, fmt, ap);
+    if (c->key)
+        snprintf(c->key, KC_ERROR_KEY, "%s", key ? key : "");
     if (c->errlen == 0)
         return KC_ESCENE;
     snprintf(c->err, c->errlen, "%s: %s%s%s%s%s%s", loc, key ? key : "", key ? ": " : "", problem,
@@ -520,6 +524,8 @@ static int def_checks(const load_ctx *c, int (*check)(const kc_def *, kc_error *
     if (check(c->d, &e) == KC_OK)
         return KC_OK;
     kc_scene_error(c->sc, &e, c->err, c->errlen);
+    if (c->key)
+        snprintf(c->key, KC_ERROR_KEY, "%s", e.key);
     return KC_ESCENE;
 }
 
@@ -604,10 +610,10 @@ static int read_file(const load_ctx *c, config_t *cfg)
     const char *file;
     int saved;
     errno = 0;
-    if (config_read_file(cfg, c->file) == CONFIG_TRUE)
+    if (c->text ? config_read_string(cfg, c->text) : config_read_file(cfg, c->file))
         return KC_OK;
     saved = errno;
-    if (config_error_type(cfg) == CONFIG_ERR_FILE_IO) {
+    if (!c->text && config_error_type(cfg) == CONFIG_ERR_FILE_IO) {
         struct stat sb;
         if (stat(c->file, &sb) == 0 && S_ISDIR(sb.st_mode))
             saved = EISDIR;
@@ -615,7 +621,7 @@ static int read_file(const load_ctx *c, config_t *cfg)
                        saved ? strerror(saved) : config_error_text(cfg));
     }
     file = config_error_file(cfg) ? config_error_file(cfg) : c->file;
-    if (config_error_line(cfg) == 1) { /* libconfig reads no byte-order mark: say so */
+    if (!c->text && config_error_line(cfg) == 1) { /* libconfig reads no byte-order mark: say so */
         unsigned char head[3] = {0};
         FILE *f = fopen(file, "rb");
         size_t got = f ? fread(head, 1, sizeof head, f) : 0;
@@ -677,14 +683,16 @@ static int load(const load_ctx *c, config_t *cfg, const char *const *sets, int n
     return rc;
 }
 
-int kc_scene_load(kc_scene *sc, const char *file, const char *const *sets, int n_sets, char *err,
-                  size_t errlen)
+static int load_scene(const load_ctx *cc, const char *const *sets, int n_sets)
 {
-    load_ctx c = {.sc = sc, .d = &sc->def, .file = file, .err = err, .errlen = errlen};
+    load_ctx c = *cc;
+    kc_scene *sc = c.sc;
     config_t cfg;
     int rc;
-    if (errlen > 0)
-        err[0] = '\0';
+    if (c.errlen > 0)
+        c.err[0] = '\0';
+    if (c.key)
+        c.key[0] = '\0';
     memset(sc, 0, sizeof *sc);
     sc->sets = sets;
     sc->n_sets = n_sets;
@@ -692,6 +700,22 @@ int kc_scene_load(kc_scene *sc, const char *file, const char *const *sets, int n
     rc = load(&c, &cfg, sets, n_sets);
     config_destroy(&cfg);
     return rc;
+}
+
+int kc_scene_load(kc_scene *sc, const char *file, const char *const *sets, int n_sets, char *err,
+                  size_t errlen)
+{
+    load_ctx c = {.sc = sc, .d = &sc->def, .file = file, .err = err, .errlen = errlen};
+    return load_scene(&c, sets, n_sets);
+}
+
+int kc_scene_load_src(kc_scene *sc, const char *name, const char *text, const char *const *sets,
+                      int n_sets, kc_error *e)
+{
+    load_ctx c = {.sc = sc, .d = &sc->def, .file = name, .text = text, .err = e->text,
+                  .errlen = sizeof e->text, .key = e->key};
+    e->status = load_scene(&c, sets, n_sets);
+    return e->status;
 }
 
 int kc_scene_write(const char *file, const char *const *sets, int n_sets, FILE *out,

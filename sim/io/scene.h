@@ -7,6 +7,7 @@
 #include <stdio.h>
 
 #include "sim/engine/def.h"
+#include "sim/engine/error.h"
 
 /* A scene: the definition read from FILE with the overrides applied, and where each key was
  * given (for messages about the definition found later, by the engine). */
@@ -38,6 +39,12 @@ typedef struct {
  * "--set KEY=VALUE: KEY: ..." when the value came from the command line) into err. */
 int kc_scene_load(kc_scene *sc, const char *file, const char *const *sets, int n_sets,
                   char *err, size_t errlen);
+/* kc_scene_load of the scene text (NUL-terminated libconfig text; name stands for the file in
+ * messages and in sc->file; an @include is relative to the working directory), or of the file
+ * name when text is NULL; the error into e: status, the key at fault ("" when the problem is
+ * not one key's: syntax, an unreadable file) and the message kc_scene_load writes. */
+int kc_scene_load_src(kc_scene *sc, const char *name, const char *text, const char *const *sets,
+                      int n_sets, kc_error *e);
 
 /* Where KEY (a dotted path as in libconfig, e.g. "drive.lt_min") was given: "--set KEY=VALUE"
  * when an override set it, else "FILE:LINE", or "FILE" when the key is not in the file (a

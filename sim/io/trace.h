@@ -4,6 +4,7 @@
 #ifndef KC_TRACE_H
 #define KC_TRACE_H
 
+#include <stddef.h>
 #include <stdio.h>
 
 #include "sim/engine/engine.h"
@@ -13,6 +14,23 @@
  * friction{i}_N, slip{i}_mm_s, slip_circ{i}_mm_s; one row per time step. The observer
  * writes to f (user). */
 kc_observer kc_trace_csv(FILE *f);
+
+/* The trace's columns for n segments: as in the CSV, the phase 0..3 (I..IV) and contact 0/1
+ * as numbers. kc_trace_column: column col's name into buf, nonzero when col exists;
+ * kc_trace_values: one step's row (KC_TRACE_COLUMNS(s->n_segments) values). */
+#define KC_TRACE_COLUMNS(n) (6 + 7 * (n))
+int kc_trace_column(int n_segments, int col, char *buf, size_t len);
+void kc_trace_values(const kc_step *s, double *row);
+
+/* Every step's row in memory, row-major: v[i * n_cols + c] (start from a zeroed table;
+ * KC_ENOMEM stops the run when memory runs out). */
+typedef struct {
+    long n, cap;
+    int n_segments, n_cols;
+    double *v;
+} kc_trace_table;
+kc_observer kc_trace_table_collect(kc_trace_table *t);
+void kc_trace_table_free(kc_trace_table *t);
 
 /* Time, head and tail per step, in memory. */
 typedef struct {

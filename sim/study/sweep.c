@@ -153,9 +153,9 @@ static int point_sets(const char *const *sets, int n_sets, const kc_grid *g, int
 }
 
 /* One point: load, run, fill the row. */
-static void run_point(const char *scene, const char *const *sets, int n_sets, const kc_grid *g,
-                      int n_grids, const char *engine, long index, kc_engine *cache,
-                      kc_sweep_row *row)
+static void run_point(const char *scene, const char *text, const char *const *sets, int n_sets,
+                      const kc_grid *g, int n_grids, const char *engine, long index,
+                      kc_engine *cache, kc_sweep_row *row)
 {
     memset(row, 0, sizeof *row);
     row->gait_ideal = row->gait = NAN;
@@ -172,7 +172,12 @@ static void run_point(const char *scene, const char *const *sets, int n_sets, co
         snprintf(row->error, sizeof row->error, "out of memory");
         return;
     }
-    row->status = kc_scene_load(sc, scene, all.v, all.n, row->error, sizeof row->error);
+    kc_error e;
+    row->status = kc_scene_load_src(sc, scene, text, all.v, all.n, &e);
+    if (row->status) { /* the message as kc_scene_load writes it into the row (truncated) */
+        memcpy(row->error, e.text, sizeof row->error - 1);
+        row->error[sizeof row->error - 1] = '\0';
+    }
     if (!row->status) {
         kc_run_result r;
         row->status = kc_scene_run(sc, cache, NULL, NULL, &r, row->error, sizeof row->error);
@@ -208,8 +213,8 @@ int kc_sweep_run(const char *scene, const char *const *sets, int n_sets, const k
                              n);
 }
 
-int kc_sweep_run_part(const char *scene, const char *const *sets, int n_sets, const kc_grid *g,
-                      int n_grids, const char *engine, long first, long stride,
+static int sweep_part(const char *scene, const char *text, const char *const *sets, int n_sets,
+                      const kc_grid *g, int n_grids, const char *engine, long first, long stride,
                       kc_sweep_row *rows, FILE *progress, char *err, size_t n)
 {
     kc_scene *sc = malloc(sizeof *sc);
@@ -221,8 +226,9 @@ int kc_sweep_run_part(const char *scene, const char *const *sets, int n_sets, co
      * before any point runs */
     if (!st)
         st = point_sets(sets, n_sets, g, n_grids, engine, 0, all, NULL, err, n);
-    if (!st)
-        st = kc_scene_load(sc, scene, sets, n_sets, err, n);
+    kc_error e;
+    if (!st && (st = kc_scene_load_src(sc, scene, text, sets, n_sets, &e)))
+        snprintf(err, n, "%s", e.text);
     free(sc);
     free(all);
     if (st)
@@ -236,7 +242,8 @@ int kc_sweep_run_part(const char *scene, const char *const *sets, int n_sets, co
         kc_engine *cache = kc_engine_create();
 #pragma omp for schedule(dynamic, 4)
         for (long k = 0; k < np; k++) {
-            run_point(scene, sets, n_sets, g, n_grids, engine, first + k * stride, cache, &rows[k]);
+            run_point(scene, text, sets, n_sets, g, n_grids, engine, first + k * stride, cache,
+                      &rows[k]);
             if (progress) {
 #pragma omp critical(kc_sweep_progress)
                 {
@@ -253,6 +260,58 @@ int kc_sweep_run_part(const char *scene, const char *const *sets, int n_sets, co
     return KC_OK;
 }
 
+int kc_sweep_run_part(const char *scene, const char *const *sets, int n_sets, const kc_grid *g,
+                      int n_grids, const char *engine, long first, long stride,
+                      kc_sweep_row *rows, FILE *progress, char *err, size_t n)
+{
+    return sweep_part(scene, NULL, sets, n_sets, g, n_grids, engine, first, stride, rows,
+                      progress, err, n);
+}
+
+int kc_sweep_run_src(const char *name, const char *text, const char *const *sets, int n_sets,
+                     const kc_grid *g, int n_grids, const char *engine, kc_sweep_row *rows,
+                     char *err, size_t n)
+{
+    return sweep_part(name, text, sets, n_sets, g, n_grids, engine, 0, 1, rows, NULL, err, n);
+}
+
+/* The numeric columns after the grid keys (kc_sweep_column) */
+static const char *const value_names[] = {"status", "n_stretch", "n_compress", "class",
+                                          "stroke_mm", "cutoff_I_mm", "cutoff_II_mm",
+                                          "gait_ideal_mm", "gait_mm"};
+#define N_VALUE_NAMES ((int)(sizeof value_names / sizeof *value_names))
+
+int kc_sweep_column(const kc_grid *g, int n_grids, int n_segments, int col, char *buf, size_t len)
+{
+    if (col < 0 || col >= KC_SWEEP_COLUMNS(n_grids, n_segments))
+        return 0;
+    if (col < n_grids)
+        snprintf(buf, len, "%s", g[col].key);
+    else if (col < n_grids + N_VALUE_NAMES)
+        snprintf(buf, len, "%s", value_names[col - n_grids]);
+    else
+        snprintf(buf, len, "slip%d_mm", col - n_grids - N_VALUE_NAMES);
+    return 1;
+}
+
+void kc_sweep_values(const kc_sweep_row *w, int n_grids, int n_segments, double *row)
+{
+    int k = 0, valid = w->has_cycle && w->cls == KC_CYCLE_VALID;
+    for (int i = 0; i < n_grids; i++)
+        row[k++] = w->value[i];
+    row[k++] = w->status;
+    row[k++] = w->has_cycle ? (double)w->n_jumps[0] : NAN;
+    row[k++] = w->has_cycle ? (double)w->n_jumps[1] : NAN;
+    row[k++] = w->has_cycle ? (double)w->cls : NAN;
+    row[k++] = valid ? w->stroke : NAN;
+    row[k++] = valid ? w->cutoff[0] : NAN;
+    row[k++] = valid ? w->cutoff[1] : NAN;
+    row[k++] = w->gait_ideal;
+    row[k++] = w->gait;
+    for (int s = 0; s < n_segments; s++)
+        row[k++] = w->slip[s];
+}
+
 static void csv_num(FILE *f, double x)
 {
     if (isfinite(x))
@@ -264,35 +323,35 @@ static void csv_num(FILE *f, double x)
 void kc_sweep_csv(FILE *f, const kc_grid *g, int n_grids, const kc_sweep_row *rows, long n_rows,
                   int n_segments)
 {
-    for (int k = 0; k < n_grids; k++)
-        fprintf(f, "%s%s", k ? "," : "", g[k].key);
-    fprintf(f, ",status,error,n_stretch,n_compress,class,stroke_mm,cutoff_I_mm,cutoff_II_mm,"
-               "gait_ideal_mm,gait_mm");
-    for (int s = 0; s < n_segments; s++)
-        fprintf(f, ",slip%d_mm", s);
+    int nc = KC_SWEEP_COLUMNS(n_grids, n_segments), status = n_grids;
+    char name[160];
+    for (int c = 0; c < nc; c++) {
+        kc_sweep_column(g, n_grids, n_segments, c, name, sizeof name);
+        fprintf(f, "%s%s%s", c ? "," : "", name, c == status ? ",error" : "");
+    }
     fprintf(f, "\n");
+    double v[KC_SWEEP_COLUMNS(KC_SWEEP_MAX_GRIDS, KC_MAX_SEGMENTS)];
     for (long r = 0; r < n_rows; r++) {
         const kc_sweep_row *w = &rows[r];
-        for (int k = 0; k < n_grids; k++) { /* exactly the value the point ran with */
-            char v[64];
-            kc_num_shortest(v, sizeof v, w->value[k]);
-            fprintf(f, "%s%s", k ? "," : "", v);
+        kc_sweep_values(w, n_grids, n_segments, v);
+        for (int c = 0; c < nc; c++) {
+            char num[64];
+            if (c < n_grids) { /* exactly the value the point ran with */
+                kc_num_shortest(num, sizeof num, v[c]);
+                fprintf(f, "%s%s", c ? "," : "", num);
+            } else if (c == status) {
+                fprintf(f, ",%s,\"", w->status ? "error" : "ok");
+                for (const char *t = w->error; *t; t++) /* CSV quoting: "" inside quotes */
+                    fputs(*t == '"' ? "\"\"" : (char[2]){*t, 0}, f);
+                fprintf(f, "\"");
+            } else if (!isfinite(v[c]) || c > status + 3) {
+                csv_num(f, v[c]);
+            } else if (c == status + 3) {
+                fprintf(f, ",%s", kc_cycle_class_name((int)v[c]));
+            } else {
+                fprintf(f, ",%d", (int)v[c]);
+            }
         }
-        fprintf(f, ",%s,\"", w->status ? "error" : "ok");
-        for (const char *c = w->error; *c; c++) /* CSV quoting: "" inside quotes */
-            fputs(*c == '"' ? "\"\"" : (char[2]){*c, 0}, f);
-        fprintf(f, "\"");
-        if (w->has_cycle) {
-            fprintf(f, ",%d,%d,%s", w->n_jumps[0], w->n_jumps[1], kc_cycle_class_name(w->cls));
-            csv_num(f, w->cls == KC_CYCLE_VALID ? w->stroke : NAN);
-            csv_num(f, w->cls == KC_CYCLE_VALID ? w->cutoff[0] : NAN);
-            csv_num(f, w->cls == KC_CYCLE_VALID ? w->cutoff[1] : NAN);
-        } else
-            fprintf(f, ",,,,,,");
-        csv_num(f, w->gait_ideal);
-        csv_num(f, w->gait);
-        for (int s = 0; s < n_segments; s++)
-            csv_num(f, w->slip[s]);
         fprintf(f, "\n");
     }
 }

@@ -60,6 +60,21 @@ int kc_sweep_run_part(const char *scene, const char *const *sets, int n_sets, co
                       int n_grids, const char *engine, long first, long stride,
                       kc_sweep_row *rows, FILE *progress, char *err, size_t n);
 
+/* kc_sweep_run of the scene text (NUL-terminated; name stands for the file in messages), or of
+ * the file name when text is NULL; no progress line. */
+int kc_sweep_run_src(const char *name, const char *text, const char *const *sets, int n_sets,
+                     const kc_grid *g, int n_grids, const char *engine, kc_sweep_row *rows,
+                     char *err, size_t n);
+
+/* The rows as numbers: the columns of the CSV (kc_sweep_csv) but error (in the row's error),
+ * status as the status code (model/status.h, 0: ok), class as the kc_cycle_class (the CSV's
+ * kc_cycle_class_name), NAN for an empty CSV field. kc_sweep_column: column col's name into
+ * buf, nonzero when col exists; kc_sweep_values: row w's values. */
+#define KC_SWEEP_COLUMNS(n_grids, n_segments) ((n_grids) + 9 + (n_segments))
+int kc_sweep_column(const kc_grid *g, int n_grids, int n_segments, int col, char *buf,
+                    size_t len);
+void kc_sweep_values(const kc_sweep_row *w, int n_grids, int n_segments, double *row);
+
 long kc_sweep_points(const kc_grid *g, int n_grids);
 /* Point k (0 <= k < count) of a grid as the text given to --set, which is exactly the value
  * used, written in the CSV and quoted in errors: start + k (stop - start) / (count - 1) (the
