@@ -86,6 +86,54 @@ add_executable(crawl ${KC_CLI_SOURCES})
 target_compile_options(crawl PRIVATE ${KC_WARNINGS})
 target_link_libraries(crawl PRIVATE kc_sim MPI::MPI_C)
 
+# ---- The library for other programs (sim/kcrawl/kcrawl.h, README "Use from other programs"):
+# libkcrawl.so (the layers' objects, position-independent, behind the C API of kcrawl.h alone:
+# the layers' own symbols stay hidden), the Python module kcrawl (sim/python; importable from
+# build/python), and `cmake --install build --prefix P`: the library, <kcrawl/kcrawl.h> and
+# <kcrawl/version.h>, kcrawl.pc, the CMake package kcrawl (target kcrawl::kcrawl), the crawl
+# tool and the Python module (P/lib/python3/dist-packages).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set_target_properties(kc_model kc_engine kc_io kc_study PROPERTIES POSITION_INDEPENDENT_CODE ON)
+configure_file(sim/kcrawl/kcrawl.h ${CMAKE_BINARY_DIR}/include/kcrawl/kcrawl.h COPYONLY)
+add_library(kcrawl SHARED sim/kcrawl/kcrawl.c)
+add_library(kcrawl::kcrawl ALIAS kcrawl)
+target_compile_options(kcrawl PRIVATE ${KC_WARNINGS})
+target_link_libraries(kcrawl PRIVATE kc_sim)
+target_link_options(kcrawl PRIVATE -Wl,--exclude-libs,ALL -Wl,--no-undefined)
+target_include_directories(kcrawl PUBLIC $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/include>
+                                         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(kcrawl PROPERTIES VERSION ${PROJECT_VERSION}
+                      SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+set(KC_PY_DIR lib/python3/dist-packages) # under the prefix, Debian's layout
+set(KC_PC_DIR ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+set(KC_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/kcrawl)
+# the installed files find each other relative to themselves (any --prefix at install time)
+file(RELATIVE_PATH KC_PC_TO_PREFIX /p/${KC_PC_DIR} /p)
+file(RELATIVE_PATH KC_PY_TO_LIB /p/${KC_PY_DIR}/kcrawl /p/${CMAKE_INSTALL_LIBDIR})
+configure_file(sim/kcrawl/kcrawl.pc.in ${CMAKE_BINARY_DIR}/kcrawl.pc @ONLY)
+configure_file(sim/python/kcrawl/__init__.py ${CMAKE_BINARY_DIR}/python/kcrawl/__init__.py COPYONLY)
+configure_file(sim/kcrawl/kcrawl.h ${CMAKE_BINARY_DIR}/python/kcrawl/kcrawl.h COPYONLY) # its cdef
+file(GENERATE OUTPUT ${CMAKE_BINARY_DIR}/python/kcrawl/_paths.py
+     CONTENT "LIBRARY = \"$<TARGET_FILE:kcrawl>\"  # the build tree's library\n")
+file(GENERATE OUTPUT ${CMAKE_BINARY_DIR}/python-install/_paths.py
+     CONTENT "import os\nLIBRARY = os.path.join(os.path.dirname(os.path.abspath(__file__)), \"${KC_PY_TO_LIB}\", \"$<TARGET_SONAME_FILE_NAME:kcrawl>\")\n")
+file(WRITE ${CMAKE_BINARY_DIR}/kcrawlConfig.cmake
+     "include(\${CMAKE_CURRENT_LIST_DIR}/kcrawlTargets.cmake)\n")
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/kcrawlConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(TARGETS kcrawl EXPORT kcrawlTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(FILES ${CMAKE_BINARY_DIR}/include/kcrawl/kcrawl.h ${CMAKE_BINARY_DIR}/include/kcrawl/version.h
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/kcrawl)
+install(EXPORT kcrawlTargets NAMESPACE kcrawl:: DESTINATION ${KC_CMAKE_DIR})
+install(FILES ${CMAKE_BINARY_DIR}/kcrawlConfig.cmake ${CMAKE_BINARY_DIR}/kcrawlConfigVersion.cmake
+        DESTINATION ${KC_CMAKE_DIR})
+install(FILES ${CMAKE_BINARY_DIR}/kcrawl.pc DESTINATION ${KC_PC_DIR})
+install(TARGETS crawl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES sim/python/kcrawl/__init__.py sim/kcrawl/kcrawl.h ${CMAKE_BINARY_DIR}/python-install/_paths.py
+        DESTINATION ${KC_PY_DIR}/kcrawl)
+# ---- end of the library block
+
 if(KC_SANITIZE_TESTS)
   kc_add_libs("_san" ${KC_SAN_FLAGS})
   add_executable(crawl_san ${KC_CLI_SOURCES})

@@ -6,6 +6,7 @@
 #   engine  sim/engine/   + ODE
 #   io      sim/io/       + libconfig, jansson, PLplot, libcsv
 #   study   sim/study/    + OpenMP
+#   kcrawl  sim/kcrawl/   the library's C API (libkcrawl.so)
 #   cli     sim/cli/      + MPI
 #
 # Usage:
@@ -35,11 +36,12 @@ layer_of() { # layer_of PATH (relative to the source root): the layer's rank in 
     sim/engine/*) R=1 ;;
     sim/io/*) R=2 ;;
     sim/study/*) R=3 ;;
-    sim/cli/*) R=4 ;;
+    sim/kcrawl/*) R=4 ;;
+    sim/cli/*) R=5 ;;
     *) R=-1 ;;
     esac
 }
-NAMES=(model engine io study cli)
+NAMES=(model engine io study kcrawl cli)
 
 # lib_rank HEADER: in $R the rank of the lowest layer allowed to include the system HEADER (0: any)
 lib_rank() {
@@ -47,7 +49,7 @@ lib_rank() {
     ode/*) R=1 ;;
     libconfig.h | jansson.h | plplot.h | plplot/* | plConfig.h | csv.h) R=2 ;;
     omp.h) R=3 ;;
-    mpi.h) R=4 ;;
+    mpi.h) R=5 ;;
     *) R=0 ;;
     esac
 }
@@ -65,7 +67,7 @@ check_tree() {
         layer_of "$rel"
         rank=$R
         if [ "$rank" -lt 0 ]; then
-            echo "$rel: not in a layer (model/, sim/engine/, sim/io/, sim/study/, sim/cli/)"
+            echo "$rel: not in a layer (model/, sim/engine/, sim/io/, sim/study/, sim/kcrawl/, sim/cli/)"
             bad=1
             continue
         fi
@@ -210,6 +212,6 @@ if [ $rc = 0 ]; then
     echo "check_layers: $(find "$root/model" "$root/sim" -type f \( -name '*.c' -o -name '*.h' \) | wc -l) files of model/ and sim/ include no layer above their own and no library of one"
 elif [ $rc = 1 ]; then
     echo "$out"
-    echo "check_layers: $(wc -l <<<"$out") offences (the layers: model <- engine <- io <- study <- cli)" >&2
+    echo "check_layers: $(wc -l <<<"$out") offences (the layers: model <- engine <- io <- study <- kcrawl <- cli)" >&2
 fi
 exit $rc

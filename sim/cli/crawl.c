@@ -95,7 +95,7 @@ static void usage(FILE *f)
 /* One JSON document on stdout (the document is freed). */
 static void print_json(json_t *doc)
 {
-    json_dumpf(doc, stdout, JSON_INDENT(2) | JSON_REAL_PRECISION(15));
+    json_dumpf(doc, stdout, KC_JSON_FLAGS);
     fputc('\n', stdout);
     json_decref(doc);
 }
@@ -464,16 +464,7 @@ static int cmd_sweep(int argc, char **argv)
     if (!rc)
         rc = commit_outputs();
     if (!rc && a.json) {
-        json_t *doc = json_pack("{s:s, s:s, s:I, s:I, s:f}", "scene", sc.file, "engine", engine,
-                                "points", (json_int_t)n, "failed", (json_int_t)failed, "seconds",
-                                secs);
-        json_t *grid = json_array();
-        for (int k = 0; k < a.n_grids; k++)
-            json_array_append_new(grid, json_pack("{s:s, s:f, s:f, s:i}", "key", g[k].key, "start",
-                                                  g[k].start, "stop", g[k].stop, "count",
-                                                  g[k].count));
-        json_object_set_new(doc, "grid", grid);
-        print_json(doc);
+        print_json(kc_sweep_json(sc.file, engine, g, a.n_grids, rows, n, secs));
     } else if (!rc && !a.csv)
         printf("kresling-crawl sweep: %s, engine %s, %ld points (%ld failed) in %.3f s\n", sc.file,
                engine, n, failed, secs);

@@ -31,6 +31,9 @@ typedef struct {
  * which must outlive it. */
 kc_report kc_report_of(const kc_scene *sc, const kc_paths *p);
 
+/* How the JSON documents are printed (crawl --json, the library's kcrawl_result_json). */
+#define KC_JSON_FLAGS (JSON_INDENT(2) | JSON_REAL_PRECISION(15))
+
 /* A JSON number, or null when x is not finite (JSON never holds NaN). */
 json_t *kc_json_num(double x);
 

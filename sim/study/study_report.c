@@ -126,3 +126,21 @@ void kc_fit_text(const char *scene, const char *target, const kc_fit_result *r, 
                 out);
 }
 
+
+json_t *kc_sweep_json(const char *scene, const char *engine, const kc_grid *g, int n_grids,
+                      const kc_sweep_row *rows, long n_rows, double seconds)
+{
+    long failed = 0;
+    for (long k = 0; k < n_rows; k++)
+        failed += rows[k].status != KC_OK;
+    json_t *doc = json_pack("{s:s, s:s, s:I, s:I, s:f}", "scene", scene, "engine", engine,
+                            "points", (json_int_t)n_rows, "failed", (json_int_t)failed,
+                            "seconds", seconds);
+    json_t *grid = json_array();
+    for (int k = 0; k < n_grids; k++)
+        json_array_append_new(grid, json_pack("{s:s, s:f, s:f, s:i}", "key", g[k].key, "start",
+                                              g[k].start, "stop", g[k].stop, "count",
+                                              g[k].count));
+    json_object_set_new(doc, "grid", grid);
+    return doc;
+}

@@ -6,6 +6,7 @@
 
 #include "sim/study/compare.h"
 #include "sim/study/fit.h"
+#include "sim/study/sweep.h"
 
 /* Outputs of `crawl compare` and `crawl fit` (fields in README "Design studies"). measured:
  * the record's file name; target: the record's file name, or NULL for the scene's measured
@@ -18,5 +19,10 @@ json_t *kc_fit_json(const char *scene, const char *target, const kc_fit_result *
                     const char *out);
 void kc_fit_text(const char *scene, const char *target, const kc_fit_result *r, const char *out,
                  FILE *f);
+
+/* The JSON document of `crawl sweep --json`: scene, engine, points, failed, seconds (wall
+ * time of the sweep), grid [{key, start, stop, count}]. The rows are the CSV's. */
+json_t *kc_sweep_json(const char *scene, const char *engine, const kc_grid *g, int n_grids,
+                      const kc_sweep_row *rows, long n_rows, double seconds);
 
 #endif
