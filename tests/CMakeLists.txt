@@ -120,3 +120,21 @@ add_test(NAME readme_schema
          COMMAND bash -c "diff <(\"$1\" schema --markdown) <(sed -n '/<!-- schema:begin -->/,/<!-- schema:end -->/p' \"$2\" | sed '1d;$d')"
                  _ $<TARGET_FILE:crawl> ${CMAKE_SOURCE_DIR}/README.md)
 set_tests_properties(readme_schema PROPERTIES LABELS cli)
+
+# The library for other programs (README "Use from other programs"):
+#   unit     its C API (test_kcrawl: kcrawl.c on the layers, also under ASan+UBSan)
+#   python   the Python module kcrawl against crawl --json, --trace and --csv, errors, 1 000
+#            calls without growth, 2 threads (tests/python/test_kcrawl.py); the lambda map
+#            example on a coarse grid (scenes/examples/lambda_map.py)
+#   install  cmake --install into a temporary prefix, consumers through pkg-config and CMake
+#            (tests/install/test_install.sh)
+kc_add_test(test_kcrawl "test_kcrawl.c;${CMAKE_SOURCE_DIR}/sim/kcrawl/kcrawl.c" kc_sim unit)
+set(KC_PYTHON /usr/bin/python3) # Debian's, with python3-cffi and python3-numpy
+add_test(NAME python COMMAND ${CMAKE_COMMAND} -E env CRAWL=$<TARGET_FILE:crawl>
+         PYTHONPATH=${CMAKE_BINARY_DIR}/python ${KC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_kcrawl.py)
+add_test(NAME python_example COMMAND ${CMAKE_COMMAND} -E env CRAWL=$<TARGET_FILE:crawl>
+         PYTHONPATH=${CMAKE_BINARY_DIR}/python ${KC_PYTHON}
+         ${CMAKE_SOURCE_DIR}/scenes/examples/lambda_map.py --coarse --check)
+set_tests_properties(python python_example PROPERTIES LABELS python TIMEOUT 300)
+add_test(NAME install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(install PROPERTIES LABELS install TIMEOUT 300)

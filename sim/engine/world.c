@@ -97,6 +97,9 @@ typedef struct { /* the body at the start of a step, to solve it again */
 struct kc_world {
     kc_world_def def;
     dWorldID world;
+    /* the world's own step threading (ODE's default one is a single object shared by every
+     * world of the process: two worlds stepped in two threads at once trip its assertions) */
+    dThreadingImplementationID threading;
     dBodyID body;
     dJointID piston;           /* NULL for the free body */
     dJointGroupID contacts;
@@ -286,6 +289,17 @@ kc_world *kc_world_create(const kc_world_def *d, int *status)
     w->def = *d;
 
     w->world = dWorldCreate();
+    w->threading = dThreadingAllocateSelfThreadedImplementation();
+    if (!w->threading) {
+        dWorldDestroy(w->world);
+        free(w);
+        ode_release();
+        if (status)
+            *status = KC_ENOMEM;
+        return NULL;
+    }
+    dWorldSetStepThreadingImplementation(
+        w->world, dThreadingImplementationGetFunctions(w->threading), w->threading);
     dWorldSetGravity(w->world, 0, 0, 0); /* gravity is a force on the body, see attempt */
     dWorldSetCFM(w->world, WORLD_CFM);
     dWorldSetAutoDisableFlag(w->world, 0);
@@ -323,7 +337,9 @@ void kc_world_destroy(kc_world *w)
     if (!w)
         return;
     dJointGroupDestroy(w->contacts);
+    dWorldSetStepThreadingImplementation(w->world, NULL, NULL);
     dWorldDestroy(w->world); /* also the body and the piston */
+    dThreadingFreeImplementation(w->threading);
     free(w);
     ode_release();
 }
