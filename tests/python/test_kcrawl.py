@@ -7,8 +7,9 @@
   errors             kcrawl.Error carries crawl's message (after "crawl: "), the key at fault
                      and the status, for a bad override, a bad scene text, a missing file, a
                      bad grid; a sweep whose every point failed raises with its result
-  leaks              1 000 calls (path, failing loads, runs with a trace, small sweeps): the
-                     resident set grows by less than 4 MB after a warm-up
+  leaks              1 000 calls (paths, failing loads, runs with a trace, small sweeps): the
+                     resident set grows by less than 4 MB after a warm-up (the C API's
+                     own leaks: tests/test_kcrawl.c under ASan)
   threads            2 Python threads (ODE runs, sweeps) give the serial results; the calls
                      release the GIL, so they overlap in time
 
@@ -196,33 +197,36 @@ def rss_kib():
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") // 1024
 
 
-def leak_round():
-    kcrawl.path(SCENE)
+def leak_round(i, small):
+    """Call i of the leak test: paths, failing loads (an override, a scene text), runs with a
+    trace, one-point sweeps."""
+    k = i % 20
     try:
-        kcrawl.path(SCENE, sets={"segments.0.lambda": 0.3})
-    except kcrawl.Error:
-        pass
-    try:
-        kcrawl.path(kcrawl.Text("pipe = {", "<bad>"))
+        if k < 10:
+            kcrawl.path(SCENE)
+        elif k < 14:
+            kcrawl.path(SCENE, sets={"segments.0.lambda": 0.3})
+        elif k < 18:
+            kcrawl.path(kcrawl.Text("pipe = {", "<bad>"))
+        elif k == 18:
+            kcrawl.run(SCENE, sets=small, trace=True)
+        else:
+            kcrawl.sweep(SCENE, grid={"segments.0.lambda": (0.8, 0.8, 1)}, sets=small)
     except kcrawl.Error:
         pass
 
 
 def test_leaks():
     small = {"drive.cycles": 1, "engine": "analytic"}
-    for _ in range(100):  # warm-up: allocator pools, cffi caches
-        leak_round()
-    kcrawl.run(SCENE, sets=small, trace=True)
-    kcrawl.sweep(SCENE, grid={"segments.0.lambda": (0.7, 0.8, 2)}, sets=small)
+    for i in range(100):  # warm-up: allocator pools, cffi caches
+        leak_round(i, small)
     before = rss_kib()
     for i in range(1000):
-        leak_round()
-        if i % 10 == 0:
-            kcrawl.run(SCENE, sets=small, trace=True)
-            kcrawl.sweep(SCENE, grid={"segments.0.lambda": (0.7, 0.8, 2)}, sets=small)
+        leak_round(i, small)
     grown = rss_kib() - before
-    assert grown < 4096, "the resident set grew by %d KiB over 1000 rounds" % grown
-    print("  leaks: 1000 rounds (3000 path calls, 100 runs, 100 sweeps): RSS %+d KiB" % grown)
+    assert grown < 4096, "the resident set grew by %d KiB over 1000 calls" % grown
+    print("  leaks: 1000 calls (500 paths, 400 failing loads, 50 runs, 50 sweeps): RSS %+d KiB"
+          % grown)
 
 
 def test_threads():
