@@ -147,11 +147,12 @@ typedef struct {
 /* ---- the engine handle
  * One handle per thread: a handle is used by one thread at a time; different handles may run
  * in parallel threads (the model, GSL and ODE calls they make are thread-safe; ODE's
- * initialisation is reference-counted under a lock, sim/engine/world.c). A handle keeps what
- * a run leaves for the next run of the same design (a sweep over friction, foam or mass, a
- * fit of such keys): the paths and cycle of the last segments and the kinematic sequence of
- * the last drive of each engine; a run reuses them when their inputs are equal (byte for
- * byte) and gives the same result as a fresh handle. */
+ * initialisation is reference-counted under a lock and every world steps with its own
+ * threading object, sim/engine/world.c; tests/test_kcrawl.c runs two in two threads). A
+ * handle keeps what a run leaves for the next run of the same design (a sweep over friction,
+ * foam or mass, a fit of such keys): the paths and cycle of the last segments and the
+ * kinematic sequence of the last drive of each engine; a run reuses them when their inputs
+ * are equal (byte for byte) and gives the same result as a fresh handle. */
 typedef struct kc_engine kc_engine;
 /* A new handle, or NULL when out of memory. */
 kc_engine *kc_engine_create(void);
