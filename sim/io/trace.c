@@ -11,7 +11,8 @@
  * time, 'p' the phase, 'i' an integer (contact), 'g' a number. */
 static int column(int n, int col, char *buf, size_t len)
 {
-    static const char *const head[] = {"t_s", "phase", "lt_mm"}, *const pose[] = {"tail_mm", "head_mm", "theta_rad"};
+    static const char *const head[] = {"t_s", "phase", "lt_mm"};
+    static const char *const pose[] = {"tail_mm", "head_mm", "theta_rad"};
     static const char *const per[] = {"contact%d", "normal%d_N", "friction%d_N", "slip%d_mm_s",
                                       "slip_circ%d_mm_s"};
     if (col < 3) {
