@@ -3,8 +3,8 @@
 # into a temporary prefix, then two programs built against P alone, one through pkg-config
 # and cc, one through CMake's find_package(kcrawl CONFIG), give the JSON of `crawl run
 # --json` (the numbers; timings and provenance aside) for a scene read from its file and
-# from a string, and the same error text and exit status; the prefix moved elsewhere still
-# builds and runs (the package files name paths relative to themselves), and the installed
+# from a string, and the same error text and exit status; the header compiles as C++ with C
+# linkage; the prefix moved elsewhere still builds and runs (the package files name paths relative to themselves), and the installed
 # Python module imports from the prefix and runs.
 # Usage: tests/install/test_install.sh BUILD_DIR
 set -euo pipefail
@@ -27,6 +27,13 @@ pc=$(find "$t/p" -name kcrawl.pc) && [ -n "$pc" ] || { bad "no kcrawl.pc"; exit 
 [ -n "$(find "$t/p" -name kcrawlConfig.cmake)" ] || bad "no kcrawlConfig.cmake"
 [ -n "$(find "$t/p" -name 'libkcrawl.so.*')" ] || bad "no libkcrawl.so.*"
 grep -rq -- "$build" "$t/p/include" "$pc" && bad "the installed headers or kcrawl.pc name the build tree"
+# the header from C++ (extern "C"; build-essential has g++)
+if command -v c++ >/dev/null; then
+    printf '#include <kcrawl/kcrawl.h>\nint main() { kcrawl_error e; return kcrawl_scene_file("x", nullptr, 0, &e) ? 0 : e.status; }\n' >"$t/cxx.cc"
+    c++ -std=c++11 -Wall -Wextra -pedantic -Werror -I"$t/p/include" -c "$t/cxx.cc" -o "$t/cxx.o" ||
+        bad "<kcrawl/kcrawl.h> does not compile as C++"
+    nm "$t/cxx.o" | grep -q ' U kcrawl_scene_file$' || bad "C++ does not see kcrawl_scene_file as a C function"
+fi
 
 scene=scenes/prototype.cfg
 sets=(drive.cycles=2 segments.1.lambda=0.76)
