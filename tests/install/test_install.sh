@@ -4,8 +4,8 @@
 # and cc, one through CMake's find_package(kcrawl CONFIG), give the JSON of `crawl run
 # --json` (the numbers; timings and provenance aside) for a scene read from its file and
 # from a string, and the same error text and exit status; the header compiles as C++ with C
-# linkage; the prefix moved elsewhere still builds and runs (the package files name paths relative to themselves), and the installed
-# Python module imports from the prefix and runs.
+# linkage; the prefix moved elsewhere still builds and runs (the package files name paths
+# relative to themselves), and the installed Python module imports from the prefix and runs.
 # Usage: tests/install/test_install.sh BUILD_DIR
 set -euo pipefail
 export LC_ALL=C
