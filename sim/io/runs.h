@@ -19,9 +19,16 @@ int kc_scene_error(const kc_scene *sc, const kc_error *e, char *err, size_t n);
  * kc_engine_run's status, with its error located by kc_scene_error. */
 int kc_scene_run(const kc_scene *sc, kc_engine *eng, FILE *trace, kc_trace *collect,
                  kc_run_result *r, char *err, size_t n);
-/* The same with more observers (extra[0..n_extra), called after the trace's). */
+/* The most observers a run takes besides the trace's (kc_scene_run_with, kc_scene_run_e). */
+#define KC_SCENE_RUN_EXTRA 2
+/* The same with more observers (extra[0..n_extra), n_extra <= KC_SCENE_RUN_EXTRA, called after
+ * the trace's). */
 int kc_scene_run_with(const kc_scene *sc, kc_engine *eng, FILE *trace, kc_trace *collect,
                       const kc_observer *extra, int n_extra, kc_run_result *r, char *err,
                       size_t n);
+/* kc_scene_run_with with the error as a kc_error: the status, the engine's key and
+ * kc_scene_run's located message. */
+int kc_scene_run_e(const kc_scene *sc, kc_engine *eng, FILE *trace, kc_trace *collect,
+                   const kc_observer *extra, int n_extra, kc_run_result *r, kc_error *err);
 
 #endif
