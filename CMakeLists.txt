@@ -14,6 +14,7 @@ pkg_check_modules(LIBCONFIG REQUIRED IMPORTED_TARGET libconfig)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot) # --plot (sim/io/plot.c; cairo driver at run time)
+pkg_check_modules(NETTLE REQUIRED IMPORTED_TARGET nettle) # SHA-256 of the scenes (sim/io/provenance.c)
 # libcsv (Debian libcsv-dev) reads the measured records (sim/io/measured.c); it has no pkg-config file
 find_path(CSV_INCLUDE_DIR csv.h)
 find_library(CSV_LIBRARY csv)
@@ -21,7 +22,7 @@ if(NOT CSV_INCLUDE_DIR OR NOT CSV_LIBRARY)
   message(FATAL_ERROR "libcsv not found (Debian: apt-get install libcsv-dev)")
 endif()
 find_package(OpenMP REQUIRED COMPONENTS C)
-find_package(MPI REQUIRED COMPONENTS C) # crawl sweep under mpirun (sim/cli/sweep_mpi.c, crawl only)
+find_package(MPI REQUIRED COMPONENTS C) # crawl sweep under mpirun (sim/cli/sweep_mpi.c, crawl-mpi only)
 
 set(KC_WARNINGS -Wall -Wextra -pedantic -Wshadow -Wconversion -Werror=implicit-function-declaration)
 set(KC_SAN_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
@@ -48,15 +49,55 @@ set(KC_MODEL_SOURCES model/status.c model/gsl_quiet.c model/roots.c model/kresli
 # The layers, each one library that links only the layers below it (tests/check_layers.sh):
 #   model  (model/)      the mechanics, pure mathematics on GSL
 #   engine (sim/engine/) the scene definition and its schema, the drive, the ODE world, runs
-#   io     (sim/io/)     scene files (libconfig), reports (jansson), plots (PLplot), records
+#   io     (sim/io/)     scene files (libconfig), reports (jansson), provenance (nettle), records;
+#                        plots (PLplot: sim/io/plot.c, in kc_plot and the plot module only)
 #   study  (sim/study/)  sweeps, comparisons with measured gaits, fits
-#   cli    (sim/cli/)    the `crawl` tool
+#   cli    (sim/cli/)    the `crawl` tool (and crawl-mpi: MPI)
 set(KC_ENGINE_SOURCES sim/engine/def.c sim/engine/schema.c sim/engine/limits.c sim/engine/profile.c sim/engine/error.c sim/engine/anchors.c sim/engine/landscape.c sim/engine/paths.c sim/engine/world.c
                       sim/engine/drive.c sim/engine/run.c)
-set(KC_IO_SOURCES sim/io/scene.c sim/io/trace.c sim/io/runs.c sim/io/output.c sim/io/report.c sim/io/plot.c sim/io/measured.c)
-set(KC_STUDY_SOURCES sim/study/sweep.c sim/study/sweep_plot.c sim/study/compare.c sim/study/fit.c
+set(KC_IO_SOURCES sim/io/scene.c sim/io/trace.c sim/io/runs.c sim/io/output.c sim/io/report.c sim/io/provenance.c sim/io/measured.c)
+set(KC_STUDY_SOURCES sim/study/sweep.c sim/study/compare.c sim/study/fit.c
                      sim/study/study_report.c)
-set(KC_CLI_SOURCES sim/cli/crawl.c sim/cli/sweep_mpi.c)
+# The plots (PLplot, cairo) are not in the layer libraries: kc_plot (a static library, for
+# the tests) and the module kcrawl_plot.so that `crawl` loads on the first --plot
+# (sim/cli/plot_module.h; README "Start-up time").
+set(KC_PLOT_SOURCES sim/io/plot.c sim/study/sweep_plot.c)
+# crawl: no MPI (under an MPI launcher `crawl sweep` hands over to crawl-mpi, sim/cli/sweep_mpi.h)
+set(KC_CLI_SOURCES sim/cli/crawl.c sim/cli/companion.c sim/cli/plot_load.c)
+
+# Static dependencies (README "Start-up time"): a target with the property KC_STATIC_DEPS set
+# (the `crawl` tools) links Debian's archives of GSL, ODE, libconfig, jansson, libcsv and nettle;
+# every other target (the tests, the sanitized flavour, a shared library) the shared ones.
+# kc_dep(VAR SHARED ARCHIVE... [EXTRA libs]): VAR, the link item choosing between the two (the
+# shared one when an archive is missing).
+function(kc_dep var shared)
+  cmake_parse_arguments(D "" "" "ARCHIVES;EXTRA" ${ARGN})
+  set(paths "")
+  foreach(a ${D_ARCHIVES})
+    find_library(KC_ARCHIVE_${a} NAMES lib${a}.a)
+    if(NOT KC_ARCHIVE_${a})
+      set(${var} ${shared} PARENT_SCOPE)
+      return()
+    endif()
+    list(APPEND paths ${KC_ARCHIVE_${a}})
+  endforeach()
+  string(MAKE_C_IDENTIFIER "kc_static_${var}" lib)
+  add_library(${lib} INTERFACE)
+  if(TARGET ${shared})
+    target_include_directories(${lib} INTERFACE $<TARGET_PROPERTY:${shared},INTERFACE_INCLUDE_DIRECTORIES>)
+    target_compile_options(${lib} INTERFACE $<TARGET_PROPERTY:${shared},INTERFACE_COMPILE_OPTIONS>)
+  endif()
+  target_link_libraries(${lib} INTERFACE ${paths} ${D_EXTRA})
+  set(${var} "$<IF:$<BOOL:$<TARGET_PROPERTY:KC_STATIC_DEPS>>,${lib},${shared}>" PARENT_SCOPE)
+endfunction()
+kc_dep(KC_GSL PkgConfig::GSL ARCHIVES gsl gslcblas EXTRA m)
+# libode.a calls libccd, which Debian ships shared only (libccd2, a dependency of libode-dev)
+find_library(KC_CCD NAMES ccd libccd.so.2)
+kc_dep(KC_ODE PkgConfig::ODE ARCHIVES ode EXTRA ${KC_CCD} stdc++ m)
+kc_dep(KC_LIBCONFIG PkgConfig::LIBCONFIG ARCHIVES config)
+kc_dep(KC_JANSSON PkgConfig::JANSSON ARCHIVES jansson)
+kc_dep(KC_CSV ${CSV_LIBRARY} ARCHIVES csv)
+kc_dep(KC_NETTLE PkgConfig::NETTLE ARCHIVES nettle)
 
 # kc_add_libs(SUFFIX FLAGS...): the layer libraries, once per build flavour; kc_sim${SUFFIX}
 # is all of them (what the command-line tool and the tests link).
@@ -64,33 +105,61 @@ function(kc_add_libs suffix)
   add_library(kc_model${suffix} STATIC ${KC_MODEL_SOURCES})
   target_include_directories(kc_model${suffix} PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/include)
   target_compile_options(kc_model${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
-  target_link_libraries(kc_model${suffix} PUBLIC PkgConfig::GSL m)
+  target_link_libraries(kc_model${suffix} PUBLIC ${KC_GSL} m)
   target_link_options(kc_model${suffix} INTERFACE ${ARGN})
   add_library(kc_engine${suffix} STATIC ${KC_ENGINE_SOURCES})
   target_compile_options(kc_engine${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
-  target_link_libraries(kc_engine${suffix} PUBLIC kc_model${suffix} PkgConfig::ODE)
+  target_link_libraries(kc_engine${suffix} PUBLIC kc_model${suffix} ${KC_ODE})
   add_library(kc_io${suffix} STATIC ${KC_IO_SOURCES})
   target_compile_options(kc_io${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
-  target_link_libraries(kc_io${suffix} PUBLIC kc_engine${suffix} PkgConfig::LIBCONFIG
-                        PkgConfig::JANSSON PkgConfig::PLPLOT ${CSV_LIBRARY})
+  target_link_libraries(kc_io${suffix} PUBLIC kc_engine${suffix} ${KC_LIBCONFIG} ${KC_JANSSON}
+                        ${KC_NETTLE} ${KC_CSV})
   target_include_directories(kc_io${suffix} PRIVATE ${CSV_INCLUDE_DIR})
   add_library(kc_study${suffix} STATIC ${KC_STUDY_SOURCES})
   target_compile_options(kc_study${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
   target_link_libraries(kc_study${suffix} PUBLIC kc_io${suffix} OpenMP::OpenMP_C)
   add_library(kc_sim${suffix} INTERFACE)
   target_link_libraries(kc_sim${suffix} INTERFACE kc_study${suffix})
+  add_library(kc_plot${suffix} STATIC ${KC_PLOT_SOURCES})
+  target_compile_options(kc_plot${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
+  target_link_libraries(kc_plot${suffix} PUBLIC kc_study${suffix} PkgConfig::PLPLOT)
+endfunction()
+
+# kc_add_crawl(SUFFIX FLAGS...): crawl${SUFFIX}, crawl-mpi${SUFFIX} and the plot module
+# kcrawl_plot${SUFFIX}.so beside them. The module's references to the layers resolve against
+# the executable that loads it (its kc_* symbols are exported); it links only PLplot.
+function(kc_add_crawl suffix)
+  set(names -DKC_MPI_EXE="crawl-mpi${suffix}" -DKC_PLOT_MODULE_FILE="kcrawl_plot${suffix}.so")
+  add_executable(crawl${suffix} ${KC_CLI_SOURCES} sim/cli/sweep_serial.c)
+  add_executable(crawl-mpi${suffix} ${KC_CLI_SOURCES} sim/cli/sweep_mpi.c)
+  target_link_libraries(crawl-mpi${suffix} PRIVATE MPI::MPI_C)
+  foreach(t crawl${suffix} crawl-mpi${suffix})
+    target_compile_options(${t} PRIVATE ${KC_WARNINGS} ${ARGN})
+    target_compile_definitions(${t} PRIVATE ${names})
+    target_link_libraries(${t} PRIVATE kc_sim${suffix} ${CMAKE_DL_LIBS})
+    target_link_options(${t} PRIVATE -Wl,--export-dynamic-symbol=kc_*)
+  endforeach()
+  add_library(kcrawl_plot${suffix} MODULE ${KC_PLOT_SOURCES} sim/cli/plot_module.c)
+  set_target_properties(kcrawl_plot${suffix} PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden)
+  target_compile_options(kcrawl_plot${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
+  target_include_directories(kcrawl_plot${suffix} PRIVATE ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/include
+                             $<TARGET_PROPERTY:PkgConfig::GSL,INTERFACE_INCLUDE_DIRECTORIES>
+                             $<TARGET_PROPERTY:PkgConfig::ODE,INTERFACE_INCLUDE_DIRECTORIES>)
+  target_link_libraries(kcrawl_plot${suffix} PRIVATE PkgConfig::PLPLOT)
+  target_link_options(kcrawl_plot${suffix} PRIVATE ${ARGN})
+  add_dependencies(crawl${suffix} kcrawl_plot${suffix} crawl-mpi${suffix})
 endfunction()
 
 kc_add_libs("")
-add_executable(crawl ${KC_CLI_SOURCES})
-target_compile_options(crawl PRIVATE ${KC_WARNINGS})
-target_link_libraries(crawl PRIVATE kc_sim MPI::MPI_C)
+kc_add_crawl("")
+# crawl and crawl-mpi link the archives (KC_STATIC_DEPS above); the sanitized flavour keeps
+# the shared libraries (ASan instruments only what is compiled with it, and the archives'
+# code is not).
+set_target_properties(crawl crawl-mpi PROPERTIES KC_STATIC_DEPS ON)
 
 if(KC_SANITIZE_TESTS)
   kc_add_libs("_san" ${KC_SAN_FLAGS})
-  add_executable(crawl_san ${KC_CLI_SOURCES})
-  target_compile_options(crawl_san PRIVATE ${KC_WARNINGS} ${KC_SAN_FLAGS})
-  target_link_libraries(crawl_san PRIVATE kc_sim_san MPI::MPI_C)
+  kc_add_crawl("_san" ${KC_SAN_FLAGS})
 endif()
 
 if(KC_FUZZ)

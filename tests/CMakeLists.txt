@@ -14,7 +14,7 @@
 # defect, explained there).
 set(KC_LSAN_ENV LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp)
 set(KC_TESTS test_kresling test_chain test_coupled test_cycle test_scene test_world test_anchor test_elastic test_elastic_table test_run test_engine test_study
-             test_stress test_plot test_snap)
+             test_stress test_snap)
 
 # kc_add_test(NAME SOURCE LIBRARY LABELS): the test executable NAME from SOURCE linked with
 # LIBRARY, and its ctest NAME, plain and (KC_SANITIZE_TESTS) as NAME_san against LIBRARY_san
@@ -36,6 +36,8 @@ function(kc_add_test name source lib labels)
   endif()
 endfunction()
 
+# test_plot: the plots, from kc_plot (the static library of the plot module's sources)
+kc_add_test(test_plot test_plot.c kc_plot unit)
 foreach(t ${KC_TESTS})
   if(t STREQUAL "test_stress")
     kc_add_test(${t} ${t}.c kc_sim "unit;stress")

@@ -8,7 +8,6 @@
 #include <unistd.h>
 
 #include "model/cycle.h"
-#include "sim/io/plot.h"
 #include "sim/io/report.h"
 #include "sim/io/runs.h"
 #include "sim/engine/engine.h"
@@ -19,6 +18,7 @@
 #include "sim/engine/paths.h"
 #include "sim/engine/schema.h"
 #include "sim/study/sweep.h"
+#include "sim/cli/plot_module.h"
 #include "sim/cli/sweep_mpi.h"
 
 /* Exit statuses: the one place they are defined (README and --help quote this table). */
@@ -190,6 +190,27 @@ static int open_output(const char *opt, const char *name, int flags, kc_out **o)
     return st == KC_EIO ? EXIT_SOLVER : EXIT_USAGE;
 }
 
+/* The plot module (sim/cli/plot_module.h), loaded by the first --plot: plot_check. */
+static const kc_plot_module *plots;
+
+/* --plot FILE: load the plot module and check FILE's extension. 0, or the exit status after
+ * the message (PREFIX: "crawl" or "crawl COMMAND"). */
+static int plot_check(const char *prefix, const char *file)
+{
+    char err[16384];
+    if (!file)
+        return EXIT_OK;
+    if (!plots && !(plots = kc_plot_module_load(err, sizeof err))) {
+        fprintf(stderr, "%s: --plot %s: %s\n", prefix, file, err);
+        return EXIT_SOLVER;
+    }
+    if (plots->check(file, err, sizeof err)) {
+        fprintf(stderr, "%s: --plot %s\n", prefix, err);
+        return EXIT_USAGE;
+    }
+    return EXIT_OK;
+}
+
 /* Move every output into place; 0, or EXIT_SOLVER after the message (nothing was moved). */
 static int commit_outputs(void)
 {
@@ -235,10 +256,9 @@ static int cmd_path(int argc, char **argv)
         fprintf(stderr, "crawl: --landscape needs analysis = \"path\" and exactly 2 segments\n");
         return EXIT_USAGE;
     }
-    if (a.plot && kc_plot_check(a.plot, err, sizeof err)) {
-        fprintf(stderr, "crawl: --plot %s\n", err);
-        return EXIT_USAGE;
-    }
+    int plot_st = plot_check("crawl", a.plot);
+    if (plot_st)
+        return plot_st;
     if (a.plot && (!want_path || n != 2)) {
         fprintf(stderr, "crawl: --plot needs analysis = \"path\" and exactly 2 segments\n");
         return EXIT_USAGE;
@@ -289,7 +309,7 @@ static int cmd_path(int argc, char **argv)
     else if (want_path && n == 2)
         kc_stage_skipped(&r.stages, "landscape", "no --landscape");
     t_out = kc_wall_time();
-    if (!rc && plot && kc_plot_path(&r, &p.chain, plot, err, sizeof err)) {
+    if (!rc && plot && plots->path(&r, &p.chain, plot, err, sizeof err)) {
         fprintf(stderr, "crawl: %s\n", err);
         rc = EXIT_SOLVER;
     }
@@ -329,10 +349,9 @@ static int cmd_run(int argc, char **argv)
     if (sc.def.engine == KC_ENGINE_ODE && isnan(sc.def.pipe_radius))
         fprintf(stderr, "crawl: %s: no pipe.radius: nothing can touch, the analytic engine "
                         "runs (ODE is not started)\n", sc.file);
-    if (a.plot && kc_plot_check(a.plot, err, sizeof err)) {
-        fprintf(stderr, "crawl: --plot %s\n", err);
-        return EXIT_USAGE;
-    }
+    int plot_st = plot_check("crawl", a.plot);
+    if (plot_st)
+        return plot_st;
     /* --plot: the head and tail positions of every step, collected during the run */
     kc_out *trace, *cycles_csv, *plot;
     kc_io_input(&io, "the scene", a.scene);
@@ -357,7 +376,7 @@ static int cmd_run(int argc, char **argv)
         kc_write_cycles_csv(&sc, &r, cycles_csv->f);
     if (plot) {
         double t_plot = kc_wall_time();
-        if (kc_plot_run(&sc, &r, &steps, plot, err, sizeof err)) {
+        if (plots->run(&sc, &r, &steps, plot, err, sizeof err)) {
             fprintf(stderr, "crawl: %s\n", err);
             rc = EXIT_SOLVER;
         }
@@ -407,10 +426,9 @@ static int cmd_sweep(int argc, char **argv)
         fprintf(stderr, "crawl sweep: %.0f points (allowed: at most %d)\n", np, KC_SWEEP_MAX_POINTS);
         return EXIT_USAGE;
     }
-    if (a.plot && kc_plot_check(a.plot, err, sizeof err)) {
-        fprintf(stderr, "crawl sweep: --plot %s\n", err);
-        return EXIT_USAGE;
-    }
+    int plot_st = plot_check("crawl sweep", a.plot);
+    if (plot_st)
+        return plot_st;
     if (a.plot && a.n_grids > 2) {
         fprintf(stderr, "crawl sweep: --plot needs one or two --grid keys (got %d)\n", a.n_grids);
         return EXIT_USAGE;
@@ -451,7 +469,7 @@ static int cmd_sweep(int argc, char **argv)
         fprintf(stderr, "crawl: %s\n", err);
     if (!rc && csv)
         kc_sweep_csv(csv->f, g, a.n_grids, rows, n, sc.def.n_segments);
-    if (!rc && plot && kc_plot_sweep(&sc, g, a.n_grids, rows, n, engine, plot, err, sizeof err)) {
+    if (!rc && plot && plots->sweep(&sc, g, a.n_grids, rows, n, engine, plot, err, sizeof err)) {
         fprintf(stderr, "crawl: %s\n", err);
         rc = EXIT_SOLVER;
     }
@@ -515,10 +533,9 @@ static int cmd_compare(int argc, char **argv)
         return EXIT_USAGE;
     }
     char err[1024];
-    if (a.plot && kc_plot_check(a.plot, err, sizeof err)) {
-        fprintf(stderr, "crawl: --plot %s\n", err);
-        return EXIT_USAGE;
-    }
+    int plot_st = plot_check("crawl", a.plot);
+    if (plot_st)
+        return plot_st;
     static kc_scene sc;
     if (kc_scene_load(&sc, a.scene, a.sets.v, a.sets.n, err, sizeof err) != KC_OK) {
         fprintf(stderr, "crawl: %s\n", err);
@@ -546,7 +563,7 @@ static int cmd_compare(int argc, char **argv)
     if (plot) {
         kc_aligned al;
         if (kc_comparison_align(&m, &c, &al) ||
-            kc_plot_compare(plot, c.sim.t, al.x_sim, (int)c.sim.n, al.t, al.x, m.n, err,
+            plots->compare(plot, c.sim.t, al.x_sim, (int)c.sim.n, al.t, al.x, m.n, err,
                             sizeof err)) {
             fprintf(stderr, "crawl: %s\n", al.t ? err : "out of memory");
             rc = EXIT_SOLVER;
@@ -648,7 +665,7 @@ static int run(int argc, char **argv)
     if (!strcmp(argv[1], "run"))
         return cmd_run(argc - 2, argv + 2);
     if (!strcmp(argv[1], "sweep"))
-        return kc_sweep_mpi_main(cmd_sweep, argc - 2, argv + 2, EXIT_SOLVER);
+        return kc_sweep_mpi_main(cmd_sweep, argc, argv, EXIT_SOLVER);
     if (!strcmp(argv[1], "compare"))
         return cmd_compare(argc - 2, argv + 2);
     if (!strcmp(argv[1], "fit"))

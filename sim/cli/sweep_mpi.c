@@ -1,4 +1,5 @@
-/* `crawl sweep` across MPI processes (see sweep_mpi.h). The only file that calls MPI. */
+/* `crawl sweep` across MPI processes (see sweep_mpi.h): crawl-mpi only. The only file that
+ * calls MPI. */
 #define _POSIX_C_SOURCE 200809L
 #include "sim/cli/sweep_mpi.h"
 
@@ -9,14 +10,9 @@
 #include <unistd.h>
 
 #include "model/status.h"
+#include "sim/cli/companion.h"
 
 enum { ROWS_TAG = 1 };
-
-int kc_sweep_mpi_launched(void)
-{
-    const char *s = getenv("OMPI_COMM_WORLD_SIZE");
-    return s && *s;
-}
 
 static int mpi_active(void)
 {
@@ -71,15 +67,15 @@ static void unsilence(const int saved[2])
 
 int kc_sweep_mpi_main(int (*cmd)(int, char **), int argc, char **argv, int exit_output_failed)
 {
-    if (!kc_sweep_mpi_launched())
-        return cmd(argc, argv);
+    if (!kc_mpi_launcher())
+        return cmd(argc - 2, argv + 2);
     int provided, rank, saved[2] = {-1, -1};
     /* OpenMP threads never call MPI: only the main thread does */
     MPI_Init_thread(NULL, NULL, MPI_THREAD_FUNNELED, &provided);
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
     if (rank)
         silence(saved);
-    int rc = cmd(argc, argv);
+    int rc = cmd(argc - 2, argv + 2);
     if (rank)
         unsilence(saved);
     else if ((fflush(stdout) != 0 || ferror(stdout)) && rc == 0)

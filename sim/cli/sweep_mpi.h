@@ -1,9 +1,14 @@
 /* `crawl sweep` across processes with MPI (Open MPI's mpirun), rows identical to a serial run.
  *
- * When: MPI is used only when the process was started by Open MPI's launcher (mpirun, mpiexec),
- * recognised by the environment variable OMPI_COMM_WORLD_SIZE that it sets for every process
- * it starts. Without it (a plain `crawl sweep`) MPI is never initialised and the sweep is
- * exactly kc_sweep_run.
+ * Two builds of this interface: crawl links sweep_serial.c (no MPI library at all, for its
+ * start-up time), crawl-mpi links sweep_mpi.c (Open MPI). Both are the whole tool.
+ *
+ * When: MPI is used only when the process was started by an MPI launcher (mpirun, mpiexec),
+ * recognised by the environment variable it sets for every process it starts
+ * (kc_mpi_launcher, sim/cli/companion.h). Then `crawl sweep` hands over to crawl-mpi: it
+ * execv()s the crawl-mpi beside it (same process, same arguments and environment; found by
+ * kc_companion_path), and crawl-mpi runs the sweep across the ranks. Without a launcher (a
+ * plain `crawl sweep`) MPI is never initialised and the sweep is exactly kc_sweep_run.
  *
  * How: with P processes, rank r runs the points k with k % P == r (interleaved, so that cheap
  * and costly regions of the grid are spread over the ranks; inside a rank OpenMP still runs the
@@ -18,13 +23,12 @@
 
 #include "sim/study/sweep.h"
 
-/* 1 when the process was started by mpirun (OMPI_COMM_WORLD_SIZE is set), else 0. */
-int kc_sweep_mpi_launched(void);
-
-/* Run cmd(argc, argv), the `sweep` command. Under mpirun: initialise MPI first, silence the
- * ranks other than 0 while cmd runs, flush stdout on rank 0 (a failed write gives
- * exit_output_failed), agree the exit status on all ranks (the largest), finalise MPI. Without
- * mpirun: just cmd(argc, argv). */
+/* Run cmd(argc - 2, argv + 2), the `sweep` command (argv: the whole command line, `crawl sweep
+ * ARGS...`). Under mpirun: crawl hands over to crawl-mpi (returns exit_output_failed with a
+ * message only when that cannot be started); crawl-mpi initialises MPI first, silences the
+ * ranks other than 0 while cmd runs, flushes stdout on rank 0 (a failed write gives
+ * exit_output_failed), agrees the exit status on all ranks (the largest), finalises MPI.
+ * Without mpirun: just cmd(argc - 2, argv + 2). */
 int kc_sweep_mpi_main(int (*cmd)(int, char **), int argc, char **argv, int exit_output_failed);
 
 /* This process's rank while MPI is active, else 0: only rank 0 writes outputs. */

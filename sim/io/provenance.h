@@ -1,0 +1,4 @@
+#ifndef KC_PROVENANCE_H
+#define KC_PROVENANCE_H
+void kc_provenance_dummy(void);
+#endif
