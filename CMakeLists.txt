@@ -42,6 +42,14 @@ set(KC_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined,float-divide-by-ze
 
 # The version, written here only: <kcrawl/version.h> in the build tree (sim/engine/version.h.in).
 configure_file(sim/engine/version.h.in ${CMAKE_BINARY_DIR}/include/kcrawl/version.h @ONLY)
+# The git revision of the sources, captured at every build (cmake/git_revision.cmake; the
+# provenance of the outputs, sim/io/provenance.h): build/include/kc_git_revision.h.
+find_program(KC_GIT git)
+add_custom_target(kc_git_revision
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DGIT=${KC_GIT}
+          -DOUT=${CMAKE_BINARY_DIR}/include/kc_git_revision.h -P ${CMAKE_SOURCE_DIR}/cmake/git_revision.cmake
+  BYPRODUCTS ${CMAKE_BINARY_DIR}/include/kc_git_revision.h
+  COMMENT "git revision of the sources" VERBATIM)
 
 set(KC_MODEL_SOURCES model/status.c model/gsl_quiet.c model/roots.c model/kresling.c model/chain.c
                       model/descent.c model/tracker.c model/path.c model/cycle.c model/anchor.c
@@ -91,9 +99,16 @@ function(kc_dep var shared)
   set(${var} "$<IF:$<BOOL:$<TARGET_PROPERTY:KC_STATIC_DEPS>>,${lib},${shared}>" PARENT_SCOPE)
 endfunction()
 kc_dep(KC_GSL PkgConfig::GSL ARCHIVES gsl gslcblas EXTRA m)
-# libode.a calls libccd, which Debian ships shared only (libccd2, a dependency of libode-dev)
+# libode.a is C++: libstdc++ linked statically too (its ~1 700 symbol bindings were most of the
+# loader's remaining work: README "Start-up time"); it calls libccd, which Debian ships shared
+# only (libccd2, a dependency of libode-dev).
 find_library(KC_CCD NAMES ccd libccd.so.2)
-kc_dep(KC_ODE PkgConfig::ODE ARCHIVES ode EXTRA ${KC_CCD} stdc++ m)
+execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=libstdc++.a OUTPUT_VARIABLE KC_STDCXX_A
+                OUTPUT_STRIP_TRAILING_WHITESPACE)
+if(NOT IS_ABSOLUTE "${KC_STDCXX_A}" OR NOT EXISTS "${KC_STDCXX_A}")
+  set(KC_STDCXX_A stdc++)
+endif()
+kc_dep(KC_ODE PkgConfig::ODE ARCHIVES ode EXTRA ${KC_CCD} ${KC_STDCXX_A} m)
 kc_dep(KC_LIBCONFIG PkgConfig::LIBCONFIG ARCHIVES config)
 kc_dep(KC_JANSSON PkgConfig::JANSSON ARCHIVES jansson)
 kc_dep(KC_CSV ${CSV_LIBRARY} ARCHIVES csv)
@@ -115,6 +130,8 @@ function(kc_add_libs suffix)
   target_link_libraries(kc_io${suffix} PUBLIC kc_engine${suffix} ${KC_LIBCONFIG} ${KC_JANSSON}
                         ${KC_NETTLE} ${KC_CSV})
   target_include_directories(kc_io${suffix} PRIVATE ${CSV_INCLUDE_DIR})
+  target_compile_definitions(kc_io${suffix} PRIVATE KC_ODE_VERSION="${ODE_VERSION}")
+  add_dependencies(kc_io${suffix} kc_git_revision)
   add_library(kc_study${suffix} STATIC ${KC_STUDY_SOURCES})
   target_compile_options(kc_study${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
   target_link_libraries(kc_study${suffix} PUBLIC kc_io${suffix} OpenMP::OpenMP_C)

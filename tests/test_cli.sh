@@ -484,8 +484,6 @@ check "fit --out onto the --measured record exits 2" is "$rc" 2
 check "fit --out onto the record: unchanged" cmp -s "$O/rec.csv" scenes/synthetic_head.csv
 run fit "$O/s.cfg" --free segments.1.lambda:0.58:0.66 --out "$O/s.cfg"
 check "fit --out onto the scene exits 2" is "$rc" 2
-run path "$O/s.cfg" --csv -; check "path --csv - (not allowed) exits 2" is "$rc" 2
-check "path --csv -: message" has "$T/err" "standard output (-) is not allowed"
 check "outputs: no temporary files left" is "$(find "$T" -name '*.tmp.*' | wc -l)" 0
 
 # ---- 15. outputs checked before the run, all or nothing, no temporaries after a signal
@@ -662,6 +660,104 @@ check "no valid cycle: the lambdas and the class, not anchors.0.cutoff" has "$T/
 { printf '\357\273\277'; cat "$PROTO"; } >"$T/bom.cfg"
 run path "$T/bom.cfg"
 check "scene with a BOM: exits 2, says so" is "$rc/$(grep -c 'bom.cfg:1: the file starts with a UTF-8 byte-order mark' "$T/err")" "2/1"
+
+# ---- 17. provenance, --version, '-' for standard output, per-command --help (issue 13)
+V=$(sed -n 's/^project(kresling_crawl VERSION \([0-9.]*\).*/\1/p' CMakeLists.txt)
+run --version; check "--version exits 0" is "$rc" 0
+check "--version: the project's version" is "$(head -1 "$T/out")" "crawl (kresling-crawl) $V"
+check "--version: GSL as pkg-config has it" has "$T/out" "gsl $(pkg-config --modversion gsl)"
+check "--version: ODE as pkg-config has it" has "$T/out" "ode $(pkg-config --modversion ode)"
+GITREV=unknown
+if command -v git >/dev/null && git rev-parse --short=12 HEAD >/dev/null 2>&1; then
+    GITREV=$(git rev-parse --short=12 HEAD)
+fi
+check "--version: the git revision" grep -qE "^git revision: $GITREV(-dirty)?\$" "$T/out"
+run path "$PROTO" --json; cp "$T/out" "$T/prov.json"
+check "provenance: tool and version" jqt "$T/prov.json" ".provenance.tool == \"kresling-crawl\" and .provenance.version == \"$V\""
+check "provenance: the git revision of --version" is "$(jq -r .provenance.git_revision "$T/prov.json")" "$(sed -n 's/^git revision: //p' <("$CRAWL" --version))"
+check "provenance: GSL, ODE versions" jqt "$T/prov.json" ".provenance.libraries.gsl == \"$(pkg-config --modversion gsl)\" and .provenance.libraries.ode == \"$(pkg-config --modversion ode)\""
+check "provenance: the command line" is "$(jq -c .provenance.command_line "$T/prov.json")" "$(jq -cn --arg c "$CRAWL" --arg s "$PROTO" '[$c, "path", $s, "--json"]')"
+check "provenance: the scene file's SHA-256 (sha256sum)" is "$(jq -r .provenance.scene.sha256 "$T/prov.json")" "$(sha256sum <"$PROTO" | cut -d' ' -f1)"
+check "provenance: the scene file" is "$(jq -r .provenance.scene.file "$T/prov.json")" "$PROTO"
+check "provenance: threads 1 (path is serial)" is "$(jq .provenance.threads "$T/prov.json")" 1
+R0=$(jq -r .provenance.scene.resolved_sha256 "$T/prov.json")
+check "provenance: resolved_sha256 is 64 hex digits" grep -qxE '[0-9a-f]{64}' <<<"$R0"
+{ echo "# the prototype with a comment and the defaults spelled out"; sed 's/;/ ;/g' "$PROTO"; } >"$T/same.cfg"
+run path "$T/same.cfg" --json
+check "provenance: another file, another sha256" jqt "$T/out" ".provenance.scene.sha256 != \"$(jq -r .provenance.scene.sha256 "$T/prov.json")\""
+check "provenance: comments and layout keep resolved_sha256" is "$(jq -r .provenance.scene.resolved_sha256 "$T/out")" "$R0"
+run path "$PROTO" --set segments.0.lambda=0.8 --json
+check "provenance: --set to the file's value keeps resolved_sha256" is "$(jq -r .provenance.scene.resolved_sha256 "$T/out")" "$R0"
+check "provenance: --set is in the command line" jqt "$T/out" '.provenance.command_line | index(["--set", "segments.0.lambda=0.8"]) != null'
+run path "$PROTO" --set segments.0.lambda=0.81 --json
+check "provenance: another value, another resolved_sha256" jqt "$T/out" ".provenance.scene.resolved_sha256 != \"$R0\""
+run path "$PROTO" --set path.step=0.05 --json
+check "provenance: a key at its default keeps resolved_sha256" is "$(jq -r .provenance.scene.resolved_sha256 "$T/out")" "$R0"
+# every JSON output has it
+run run "$PROTO" --cycles 1 --set engine=analytic --json
+check "run --json: provenance" jqt "$T/out" ".provenance.tool == \"kresling-crawl\" and .provenance.scene.sha256 == \"$(sha256sum <"$PROTO" | cut -d' ' -f1)\""
+OMP_NUM_THREADS=2 run sweep "$PROTO" --grid segments.1.lambda=0.55:0.65:2 --json
+check "sweep --json: provenance with 2 threads" jqt "$T/out" '.provenance.threads == 2 and .provenance.tool == "kresling-crawl"'
+run compare "$PROTO" --measured scenes/synthetic_head.csv --period 6.8 --json
+check "compare --json: provenance" jqt "$T/out" '.provenance.scene.file == "scenes/prototype.cfg"'
+run fit "$PROTO" --free pipe.mu --json
+check "fit --json: provenance with the resolved scene" jqt "$T/out" ".provenance.scene.resolved_sha256 == \"$R0\""
+# '-' is standard output for every output; the summary is then not printed
+run path "$PROTO" --csv "$T/p.csv"; run path "$PROTO" --csv -
+check "path --csv -: exits 0" is "$rc" 0
+check "path --csv -: the CSV of --csv FILE, nothing else" cmp "$T/out" "$T/p.csv"
+run path "$PROTO" --landscape "$T/l.csv"; run path "$PROTO" --landscape -
+check "path --landscape -: the CSV of --landscape FILE" cmp "$T/out" "$T/l.csv"
+run run "$PROTO" --cycles 1 --set engine=analytic --trace "$T/t.csv" --cycles-csv "$T/c.csv"
+run run "$PROTO" --cycles 1 --set engine=analytic --trace -
+check "run --trace -: the CSV of --trace FILE" cmp "$T/out" "$T/t.csv"
+run run "$PROTO" --cycles 1 --set engine=analytic --cycles-csv - --trace "$T/t2.csv"
+check "run --cycles-csv -: the CSV of --cycles-csv FILE" cmp "$T/out" "$T/c.csv"
+check "run --cycles-csv - beside --trace FILE: both written" cmp "$T/t2.csv" "$T/t.csv"
+run fit "$PROTO" --free pipe.mu --out "$T/f.cfg"; run fit "$PROTO" --free pipe.mu --out -
+check "fit --out -: the scene of --out FILE" cmp "$T/out" "$T/f.cfg"
+# two formats on one stream: an error naming both
+run path "$PROTO" --json --csv -
+check "--json with --csv -: exits 2, names both" is "$rc/$(grep -c -- '--json and --csv - both write to standard output' "$T/err")" "2/1"
+run run "$PROTO" --trace - --cycles-csv - --cycles 1
+check "--trace - with --cycles-csv -: exits 2, names both" is "$rc/$(grep -c -- '--trace - and --cycles-csv - both write to standard output' "$T/err")" "2/1"
+run sweep "$PROTO" --grid segments.1.lambda=0.55:0.65:2 --csv - --json
+check "sweep --csv - with --json: exits 2, names both" is "$rc/$(grep -c -- '--csv - and --json both write' "$T/err")" "2/1"
+check "two formats on one stream: nothing on stdout" is "$(wc -c <"$T/out")" 0
+run path "$PROTO" --plot -
+check "--plot -: exits 2, a plot needs a file name" is "$rc/$(grep -c -- '--plot -: a plot needs a file name' "$T/err")" "2/1"
+run run "$PROTO" --csv "$T/x.csv"
+check "run does not take --csv (not in --cycles-csv)" is "$rc/$(grep -c "unexpected argument '--csv'" "$T/err")" "2/1"
+# crawl COMMAND --help: that command's usage and options, exit 0
+for c in path run sweep compare fit schema; do
+    run "$c" --help
+    check "$c --help exits 0" is "$rc" 0
+    check "$c --help: its usage" has "$T/out" "  crawl $c "
+    check "$c --help: no other command" is "$(grep -cE '^  crawl (path|run|sweep|compare|fit|schema) ' "$T/out")" 1
+done
+for o in --set --json --csv --landscape --plot; do
+    check "path --help lists $o" grep -qE "^  $o( |\$)" <("$CRAWL" path --help)
+done
+check "path --help does not list --trace" is "$(grep -c -- '^  --trace' <("$CRAWL" path --help))" 0
+for o in --cycles --trace --cycles-csv; do
+    check "run --help lists $o" grep -qE "^  $o " <("$CRAWL" run --help)
+done
+check "sweep --help: --grid is required" grep -qE '^  --grid KEY=START:STOP:COUNT .*\(required, repeatable\)' <("$CRAWL" sweep --help)
+run path "$PROTO" --help; check "path SCENE --help: the help, exit 0" is "$rc/$(grep -c '^usage:' "$T/out")" "0/1"
+# the plot module and crawl-mpi: loaded or run only when needed; missing: a clear error
+mkdir "$T/alone"; cp "$CRAWL" "$T/alone/"
+A=$T/alone/$(basename "$CRAWL")
+"$A" path "$PROTO" --json >"$T/alone.json" 2>"$T/err"; rc=$?
+check "crawl alone (no plot module beside it): path runs" is "$rc/$(jq -r .provenance.tool "$T/alone.json")" "0/kresling-crawl"
+"$A" path "$PROTO" --plot "$T/alone.png" >"$T/out" 2>"$T/err"; rc=$?
+check "crawl alone: --plot exits 1" is "$rc" 1
+check "crawl alone: --plot names the module it looked for" grep -qE "the plot module: kcrawl_plot(_san)?\.so not found \(looked for $T/alone/kcrawl_plot" "$T/err"
+check "crawl alone: no plot written" [ ! -e "$T/alone.png" ]
+OMPI_COMM_WORLD_SIZE=1 "$A" sweep "$PROTO" --grid segments.1.lambda=0.55:0.65:2 >"$T/out" 2>"$T/err"; rc=$?
+check "crawl alone under an MPI launcher: sweep exits 1, names crawl-mpi" is "$rc/$(grep -cE 'started by an MPI launcher \(OMPI_COMM_WORLD_SIZE is set\), but the MPI build cannot be run: crawl-mpi(_san)? not found' "$T/err")" "1/1"
+check "PLplot not loaded without --plot" is "$(LD_DEBUG=files "$CRAWL" path "$PROTO" --json 2>&1 >/dev/null | grep -c 'file=libplplot')" 0
+check "PLplot loaded by --plot" [ "$(LD_DEBUG=files "$CRAWL" path "$PROTO" --plot "$T/ld.png" 2>&1 >/dev/null | grep -c 'file=libplplot')" -gt 0 ]
+check "MPI not loaded by crawl" is "$(LD_DEBUG=files "$CRAWL" path "$PROTO" --json 2>&1 >/dev/null | grep -c 'file=libmpi')" 0
 
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]

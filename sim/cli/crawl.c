@@ -2,6 +2,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include <jansson.h>
 #include <math.h>
+#include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -19,6 +20,7 @@
 #include "sim/engine/schema.h"
 #include "sim/study/sweep.h"
 #include "sim/cli/plot_module.h"
+#include "sim/io/provenance.h"
 #include "sim/cli/sweep_mpi.h"
 
 /* Exit statuses: the one place they are defined (README and --help quote this table). */
@@ -36,43 +38,134 @@ enum {
 #define KC_STR2(x) #x
 #define KC_STR(x) KC_STR2(x)
 
-static void usage(FILE *f)
+/* The options: the one place each is described. A command lists the ones it accepts in its
+ * row of `commands` below; usage, per-command --help and the parser all read these tables. */
+enum { O_JSON, O_SET, O_CSV, O_LANDSCAPE, O_TRACE, O_CYCLES_CSV, O_CYCLES, O_ENGINE, O_GRID,
+       O_MEASURED, O_PERIOD, O_FREE, O_OUT, O_PLOT, N_OPTS };
+typedef struct {
+    const char *name, *arg; /* arg NULL: a flag */
+    int output;             /* an output file: '-' is standard output (but --plot) */
+    const char *help;
+} opt_doc;
+static const opt_doc opts[N_OPTS] = {
+    [O_JSON] = {"--json", NULL, 0, "one JSON document on standard output (with provenance)"},
+    [O_SET] = {"--set", "KEY=VALUE", 0, "override one scene key (see below)"},
+    [O_CSV] = {"--csv", "FILE|-", 1, "the command's table as CSV"},
+    [O_LANDSCAPE] = {"--landscape", "FILE|-", 1, "E_t(l_t, l_I) on the landscape grid, CSV"},
+    [O_TRACE] = {"--trace", "FILE|-", 1, "every time step, CSV"},
+    [O_CYCLES_CSV] = {"--cycles-csv", "FILE|-", 1, "one row per cycle, CSV"},
+    [O_CYCLES] = {"--cycles", "N", 0, "the number of cycles (--set drive.cycles=N)"},
+    [O_ENGINE] = {"--engine", "analytic|ode", 0, "the engine of every point (default analytic)"},
+    [O_GRID] = {"--grid", "KEY=START:STOP:COUNT", 0, "one grid axis (first grid slowest)"},
+    [O_MEASURED] = {"--measured", "FILE.csv", 0, "the measured record: t_s, head_mm[, tail_mm]"},
+    [O_PERIOD] = {"--period", "S", 0, "the actuation period in s (default: detected)"},
+    [O_FREE] = {"--free", "KEY[:LO:HI]", 0, "a scene key to fit, within [LO, HI]"},
+    [O_OUT] = {"--out", "FITTED.cfg|-", 1, "the scene with the identifiable fitted values"},
+    [O_PLOT] = {"--plot", "FILE.png|FILE.svg", 1,
+                "the command's figure (PNG or SVG by the extension; not '-')"},
+};
+
+/* The commands: their text and accepted options (in the order usage shows them), each with
+ * a flag: ' ' optional, '+' optional and repeatable, '!' required, '*' required and
+ * repeatable. */
+typedef struct {
+    const char *name, *opts, *text;
+    int (*run)(int argc, char **argv);
+} cmd_doc;
+static int cmd_path(int argc, char **argv);
+static int cmd_run(int argc, char **argv);
+static int cmd_sweep_mpi(int argc, char **argv);
+static int cmd_compare(int argc, char **argv);
+static int cmd_fit(int argc, char **argv);
+static int cmd_schema(int argc, char **argv);
+#define OPT(o, flags) ((char)('A' + (o))), flags
+static const struct {
+    cmd_doc doc;
+    const char list[2 * N_OPTS + 1]; /* pairs (option 'A' + O_..., flag) */
+} commands[] = {
+    {{"path", NULL,
+      "Equilibrium paths of the scene's segments in series: exact jump locations,\n"
+      "and for two segments the actuation cycle. Prints a summary, or one JSON\n"
+      "document with --json. --csv writes the sampled paths (or, with\n"
+      "analysis = \"segment\", the energy/force curves of each segment);\n"
+      "--landscape writes E_t(l_t, l_I) for two segments. --plot draws the\n"
+      "landscape with both paths (paper fig. 3b) and the anchor radii (fig. 5c).",
+      cmd_path},
+     {OPT(O_SET, '+'), OPT(O_JSON, ' '), OPT(O_CSV, ' '), OPT(O_LANDSCAPE, ' '),
+      OPT(O_PLOT, ' '), 0}},
+    {{"run", NULL,
+      "The robot crawling in the pipe for drive.cycles cycles: gait, speed and slip\n"
+      "per anchor, beside the scene's measured values. --trace writes every time\n"
+      "step, --cycles-csv one row per cycle. engine = \"ode\" (contacts and\n"
+      "friction) or \"analytic\" (the ideal gait). --plot draws head and tail\n"
+      "against time with the phases shaded (fig. 6b).",
+      cmd_run},
+     {OPT(O_CYCLES, ' '), OPT(O_SET, '+'), OPT(O_JSON, ' '), OPT(O_TRACE, ' '),
+      OPT(O_CYCLES_CSV, ' '), OPT(O_PLOT, ' '), 0}},
+    {{"sweep", NULL,
+      "The scene over the cartesian grid of the keys (first grid slowest): per\n"
+      "point the jumps, cycle class, stroke, cut-offs, ideal gait and (ode) gait and\n"
+      "slip; failed points keep their error. Parallel (OpenMP) with analytic; under\n"
+      "mpirun across processes (crawl-mpi). --plot (one or two grids) maps the gait\n"
+      "over the keys (fig. 6d).",
+      cmd_sweep_mpi},
+     {OPT(O_GRID, '*'), OPT(O_SET, '+'), OPT(O_ENGINE, ' '), OPT(O_CSV, ' '), OPT(O_JSON, ' '),
+      OPT(O_PLOT, ' '), 0}},
+    {{"compare", NULL,
+      "A measured head position against time (CSV: t_s, head_mm[, tail_mm]) split\n"
+      "into cycles beside the simulation: gait, speed, cycle time, per-cycle gaits\n"
+      "and the RMS trajectory error.",
+      cmd_compare},
+     {OPT(O_MEASURED, '!'), OPT(O_PERIOD, ' '), OPT(O_SET, '+'), OPT(O_JSON, ' '),
+      OPT(O_PLOT, ' '), 0}},
+    {{"fit", NULL,
+      "Fit scene keys to the measured record (or to the scene's measured values)\n"
+      "by GSL nonlinear least squares; reports identifiability, writes the scene.",
+      cmd_fit},
+     {OPT(O_FREE, '*'), OPT(O_MEASURED, ' '), OPT(O_PERIOD, ' '), OPT(O_SET, '+'),
+      OPT(O_OUT, ' '), OPT(O_JSON, ' '), 0}},
+    {{"schema", NULL, "Every scene key with type, unit, default and allowed range.", cmd_schema},
+     {0}},
+};
+#undef OPT
+#define N_COMMANDS ((int)(sizeof commands / sizeof commands[0]))
+
+/* The option of command k named s, or -1. */
+static int cmd_option(int k, const char *s)
 {
-    fputs("usage:\n"
-          "  crawl path SCENE [--set KEY=VALUE]... [--json] [--csv FILE] [--landscape FILE]\n"
-          "             [--plot FILE.png|FILE.svg]\n"
-          "      Equilibrium paths of the scene's segments in series: exact jump locations,\n"
-          "      and for two segments the actuation cycle. Prints a summary, or one JSON\n"
-          "      document with --json. --csv writes the sampled paths (or, with\n"
-          "      analysis = \"segment\", the energy/force curves of each segment);\n"
-          "      --landscape writes E_t(l_t, l_I) for two segments. --plot draws the\n"
-          "      landscape with both paths (paper fig. 3b) and the anchor radii (fig. 5c).\n"
-          "  crawl run SCENE [--cycles N] [--set KEY=VALUE]... [--json] [--trace FILE]\n"
-          "            [--cycles-csv FILE] [--plot FILE.png|FILE.svg]\n"
-          "      The robot crawling in the pipe for drive.cycles cycles: gait, speed and slip\n"
-          "      per anchor, beside the scene's measured values. --trace writes every time\n"
-          "      step, --cycles-csv one row per cycle. engine = \"ode\" (contacts and\n"
-          "      friction) or \"analytic\" (the ideal gait). --plot draws head and tail\n"
-          "      against time with the phases shaded (fig. 6b).\n"
-          "  crawl sweep SCENE --grid KEY=START:STOP:COUNT... [--set KEY=VALUE]...\n"
-          "              [--engine analytic|ode] [--csv FILE|-] [--json] [--plot FILE]\n"
-          "      The scene over the cartesian grid of the keys (first grid slowest): per\n"
-          "      point the jumps, cycle class, stroke, cut-offs, ideal gait and (ode) gait and\n"
-          "      slip; failed points keep their error. Parallel (OpenMP) with analytic.\n"
-          "      --plot (one or two grids) maps the gait over the keys (fig. 6d).\n"
-          "  crawl compare SCENE --measured FILE.csv [--period S] [--set KEY=VALUE]... [--json]\n"
-          "                [--plot FILE.png|FILE.svg]\n"
-          "      A measured head position against time (CSV: t_s, head_mm[, tail_mm]) split\n"
-          "      into cycles beside the simulation: gait, speed, cycle time, per-cycle gaits\n"
-          "      and the RMS trajectory error.\n"
-          "  crawl fit SCENE --free KEY[:LO:HI]... [--measured FILE.csv] [--period S]\n"
-          "            [--set KEY=VALUE]... [--out FITTED.cfg] [--json]\n"
-          "      Fit scene keys to the measured record (or to the scene's measured values)\n"
-          "      by GSL nonlinear least squares; reports identifiability, writes the scene.\n"
-          "  crawl schema [--markdown]\n"
-          "      Every scene key with type, unit, default and allowed range.\n"
-          "  crawl --help\n\n"
-          "--set KEY=VALUE overrides one scene key; KEY is a dotted path, list entries are\n"
+    for (const char *p = commands[k].list; *p; p += 2)
+        if (!strcmp(opts[*p - 'A'].name, s))
+            return *p - 'A';
+    return -1;
+}
+
+/* "crawl NAME SCENE [--opt ARG]... " wrapped at 90 columns, each line indented. */
+static void print_synopsis(FILE *f, int k)
+{
+    char line[256];
+    int col = snprintf(line, sizeof line, "  crawl %s%s", commands[k].doc.name,
+                       commands[k].list[0] ? " SCENE" : " [--markdown]");
+    fputs(line, f);
+    int indent = (int)strlen(commands[k].doc.name) + 9;
+    for (const char *p = commands[k].list; *p; p += 2) {
+        const opt_doc *o = &opts[p[0] - 'A'];
+        int req = p[1] == '!' || p[1] == '*', rep = p[1] == '+' || p[1] == '*';
+        snprintf(line, sizeof line, " %s%s%s%s%s%s", req ? "" : "[", o->name, o->arg ? " " : "",
+                 o->arg ? o->arg : "", req ? "" : "]", rep ? "..." : "");
+        if (col + (int)strlen(line) > 90) {
+            fprintf(f, "\n%*s", indent - 1, "");
+            col = indent - 1;
+        }
+        fputs(line, f);
+        col += (int)strlen(line);
+    }
+    fputc('\n', f);
+}
+
+/* The general notes of the usage text. */
+static void print_notes(FILE *f)
+{
+    fputs("--set KEY=VALUE overrides one scene key; KEY is a dotted path, list entries are\n"
           "0-based (segments.0.lambda=0.7, path.step=0.01, analysis=segment).\n"
           "Units: lengths mm, angles rad, forces N, energies N mm, stiffness N/mm.\n"
           "At most " KC_STR(KC_MAX_SETS) " overrides per scene: the --set options with --cycles, a sweep point's\n"
@@ -82,8 +175,11 @@ static void usage(FILE *f)
           "(a failure leaves none of them; a sweep whose every point failed writes them and\n"
           "exits 1). A regular file is written beside itself and\n"
           "renamed (a symbolic link is followed and stays); a device or FIFO is written in\n"
-          "place; '-' is standard output (crawl sweep --csv only). An output that is an input\n"
-          "(the scene, --measured) or another output of the same command is refused (exit 2).\n\n"
+          "place; '-' is standard output (every output but --plot; the summary is then not\n"
+          "printed, and two outputs on standard output, --json included, are refused: exit 2).\n"
+          "An output that is an input (the scene, --measured) or another output of the same\n"
+          "command is refused (exit 2). Every JSON document carries \"provenance\": the tool's\n"
+          "version and git revision, the libraries, the command line, the scene's SHA-256.\n\n"
           "exit status:\n",
           f);
 #define KC_EXIT_HELP(name, code, text) fprintf(f, "  %d  %s\n", code, text);
@@ -91,82 +187,185 @@ static void usage(FILE *f)
 #undef KC_EXIT_HELP
 }
 
-
-/* One JSON document on stdout (the document is freed). */
-static void print_json(json_t *doc)
+static void print_text_indented(FILE *f, const char *text, int indent)
 {
+    for (const char *p = text; *p;) {
+        const char *e = strchr(p, '\n');
+        int len = e ? (int)(e - p) : (int)strlen(p);
+        fprintf(f, "%*s%.*s\n", indent, "", len, p);
+        p += len + (e != NULL);
+    }
+}
+
+static void usage(FILE *f)
+{
+    fputs("usage:\n", f);
+    for (int k = 0; k < N_COMMANDS; k++) {
+        print_synopsis(f, k);
+        print_text_indented(f, commands[k].doc.text, 6);
+    }
+    fputs("  crawl COMMAND --help\n      That command's usage and options.\n"
+          "  crawl --help | --version\n\n",
+          f);
+    print_notes(f);
+}
+
+/* `crawl COMMAND --help`: the command's synopsis, text and options. */
+static void usage_command(FILE *f, int k)
+{
+    fputs("usage:\n", f);
+    print_synopsis(f, k);
+    print_text_indented(f, commands[k].doc.text, 6);
+    if (commands[k].list[0])
+        fputs("\noptions:\n", f);
+    for (const char *p = commands[k].list; *p; p += 2) {
+        const opt_doc *o = &opts[p[0] - 'A'];
+        char head[64];
+        snprintf(head, sizeof head, "%s%s%s", o->name, o->arg ? " " : "", o->arg ? o->arg : "");
+        fprintf(f, "  %-30s %s%s\n", head, o->help,
+                p[1] == '!' ? " (required)" : p[1] == '*' ? " (required, repeatable)"
+                : p[1] == '+' ? " (repeatable)" : "");
+    }
+    if (!strcmp(commands[k].doc.name, "schema"))
+        fputs("\noptions:\n  --markdown                     the README's Markdown table\n", f);
+    fputc('\n', f);
+    print_notes(f);
+}
+
+/* The whole command line, for the provenance of the JSON outputs. */
+static int cl_argc;
+static char **cl_argv;
+
+/* One JSON document on stdout with its provenance (the document is freed): SCENE the scene
+ * file, DEF its resolved definition (NULL: not loaded), THREADS the threads it ran on. */
+static void print_json(json_t *doc, const char *scene, const kc_def *def, int threads)
+{
+    json_object_set_new(doc, "provenance",
+                        kc_provenance_json(cl_argc, cl_argv, scene, def, threads));
     json_dumpf(doc, stdout, JSON_INDENT(2) | JSON_REAL_PRECISION(15));
     fputc('\n', stdout);
     json_decref(doc);
 }
 
-/* Options of the commands; each command accepts the ones named in its `allowed`. */
+/* Options of the commands; each command accepts the ones of its row in `commands`. */
 typedef struct {
     const char *cmd, *scene, *csv, *landscape, *trace, *cycles_csv, *cycles, *engine;
     const char *measured, *period, *out, *plot;
     const char *grids[KC_SWEEP_MAX_GRIDS], *frees[KC_FIT_MAX_FREE];
     kc_sets sets; /* --set options, then what the command adds (--cycles) */
     int n_grids, n_frees, json;
+    const char *to_stdout; /* the option writing to standard output ("--json", "--csv -") */
 } cmd_args;
 
-static int parse_args(const char *cmd, const char *allowed, int argc, char **argv, cmd_args *a)
+/* Record that option OPT writes to standard output; -1 after the message when another
+ * already does (two formats on one stream). */
+static int claim_stdout(cmd_args *a, const char *opt)
+{
+    if (a->to_stdout) {
+        fprintf(stderr, "crawl %s: %s and %s both write to standard output (give one of them a "
+                        "file name)\n", a->cmd, a->to_stdout, opt);
+        return -1;
+    }
+    a->to_stdout = opt;
+    return 0;
+}
+
+/* The command's row in `commands`, or -1. */
+static int find_command(const char *name)
+{
+    for (int k = 0; k < N_COMMANDS; k++)
+        if (!strcmp(commands[k].doc.name, name))
+            return k;
+    return -1;
+}
+
+static int parse_args_(const char *cmd, int argc, char **argv, cmd_args *a);
+
+/* Parse the options of command CMD into a: 0; 1 for --help (the command's usage printed);
+ * -1 after the message and the command's usage on stderr. */
+static int parse_args(const char *cmd, int argc, char **argv, cmd_args *a)
+{
+    for (int i = 0; i < argc; i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+            usage_command(stdout, find_command(cmd));
+            return 1;
+        }
+    if (parse_args_(cmd, argc, argv, a) == 0)
+        return 0;
+    usage_command(stderr, find_command(cmd));
+    return -1;
+}
+
+static int parse_args_(const char *cmd, int argc, char **argv, cmd_args *a)
 {
     memset(a, 0, sizeof *a);
     kc_sets_init(&a->sets);
     a->cmd = cmd;
+    int k = find_command(cmd);
+    static char stdout_names[N_OPTS][32];
     for (int i = 0; i < argc; i++) {
         const char *s = argv[i];
-        int more = i + 1 < argc, known = s[0] == '-' && strstr(allowed, s) != NULL;
-        const char **value = NULL;
-        if (known && !strcmp(s, "--json")) {
+        int o = s[0] == '-' ? cmd_option(k, s) : -1, more = i + 1 < argc;
+        if (o == O_JSON) {
             a->json = 1;
+            if (claim_stdout(a, "--json"))
+                return -1;
             continue;
         }
-        if (known && !strcmp(s, "--set") && more) {
-            char err[512];
-            if (kc_sets_add(&a->sets, argv[++i], err, sizeof err)) {
+        if (o >= 0 && !more) {
+            fprintf(stderr, "crawl %s: unexpected argument '%s' (missing value)\n", cmd, s);
+            return -1;
+        }
+        const char *v = o >= 0 ? argv[++i] : NULL;
+        if (o >= 0 && opts[o].output && !strcmp(v, "-") && o != O_PLOT) {
+            snprintf(stdout_names[o], sizeof stdout_names[o], "%s -", opts[o].name);
+            if (claim_stdout(a, stdout_names[o]))
+                return -1;
+        }
+        char err[512];
+        switch (o) {
+        case O_SET:
+            if (kc_sets_add(&a->sets, v, err, sizeof err)) {
                 fprintf(stderr, "crawl %s: --set %s\n", cmd, err);
                 return -1;
             }
-            continue;
-        }
-        if (known && !strcmp(s, "--grid") && more) {
+            break;
+        case O_GRID:
             if (a->n_grids == KC_SWEEP_MAX_GRIDS) {
                 fprintf(stderr, "crawl: too many --grid options (at most %d)\n", KC_SWEEP_MAX_GRIDS);
                 return -1;
             }
-            a->grids[a->n_grids++] = argv[++i];
-            continue;
-        }
-        if (known && !strcmp(s, "--free") && more) {
+            a->grids[a->n_grids++] = v;
+            break;
+        case O_FREE:
             if (a->n_frees == KC_FIT_MAX_FREE) {
                 fprintf(stderr, "crawl: too many --free options (at most %d)\n", KC_FIT_MAX_FREE);
                 return -1;
             }
-            a->frees[a->n_frees++] = argv[++i];
-            continue;
-        }
-        if (known && more)
-            value = !strcmp(s, "--csv")          ? &a->csv
-                    : !strcmp(s, "--measured")   ? &a->measured
-                    : !strcmp(s, "--period")     ? &a->period
-                    : !strcmp(s, "--out")        ? &a->out
-                    : !strcmp(s, "--engine")     ? &a->engine
-                    : !strcmp(s, "--landscape")  ? &a->landscape
-                    : !strcmp(s, "--trace")      ? &a->trace
-                    : !strcmp(s, "--cycles-csv") ? &a->cycles_csv
-                    : !strcmp(s, "--cycles")     ? &a->cycles
-                    : !strcmp(s, "--plot")       ? &a->plot
-                                                 : NULL;
-        if (value) {
-            *value = argv[++i];
-        } else if (s[0] == '-' || a->scene) {
-            fprintf(stderr, "crawl %s: unexpected argument '%s'%s\n", cmd, s,
-                    known && !more ? " (missing value)" : "");
-            return -1;
-        } else {
+            a->frees[a->n_frees++] = v;
+            break;
+        case O_CSV: a->csv = v; break;
+        case O_LANDSCAPE: a->landscape = v; break;
+        case O_TRACE: a->trace = v; break;
+        case O_CYCLES_CSV: a->cycles_csv = v; break;
+        case O_CYCLES: a->cycles = v; break;
+        case O_ENGINE: a->engine = v; break;
+        case O_MEASURED: a->measured = v; break;
+        case O_PERIOD: a->period = v; break;
+        case O_OUT: a->out = v; break;
+        case O_PLOT: a->plot = v; break;
+        default:
+            if (s[0] == '-' || a->scene) {
+                fprintf(stderr, "crawl %s: unexpected argument '%s'\n", cmd, s);
+                return -1;
+            }
             a->scene = s;
         }
+    }
+    if (a->plot && !strcmp(a->plot, "-")) {
+        fprintf(stderr, "crawl %s: --plot -: a plot needs a file name (its extension picks PNG "
+                        "or SVG: " KC_PLOT_ALLOWED ")\n", cmd);
+        return -1;
     }
     if (!a->scene) {
         fprintf(stderr, "crawl %s: missing SCENE\n", cmd);
@@ -224,10 +423,9 @@ static int commit_outputs(void)
 static int cmd_path(int argc, char **argv)
 {
     static cmd_args a;
-    if (parse_args("path", "--json --set --csv --landscape --plot", argc, argv, &a)) {
-        usage(stderr);
-        return EXIT_USAGE;
-    }
+    int pa = parse_args("path", argc, argv, &a);
+    if (pa)
+        return pa > 0 ? EXIT_OK : EXIT_USAGE;
     static kc_scene sc;
     char err[KC_ERROR_TEXT + 1200];
     kc_error e;
@@ -265,9 +463,9 @@ static int cmd_path(int argc, char **argv)
     }
     kc_out *csv, *land, *plot;
     kc_io_input(&io, "the scene", a.scene);
-    int rc = open_output("--csv", a.csv, 0, &csv);
+    int rc = open_output("--csv", a.csv, KC_OUT_STDOUT_OK, &csv);
     if (!rc)
-        rc = open_output("--landscape", a.landscape, 0, &land);
+        rc = open_output("--landscape", a.landscape, KC_OUT_STDOUT_OK, &land);
     if (!rc)
         rc = open_output("--plot", a.plot, KC_OUT_NAMED, &plot);
     if (rc)
@@ -319,8 +517,8 @@ static int cmd_path(int argc, char **argv)
         rc = commit_outputs();
     if (!rc) {
         if (a.json) {
-            print_json(kc_report_json(&r));
-        } else {
+            print_json(kc_report_json(&r), a.scene, &sc.def, 1);
+        } else if (!a.to_stdout) {
             kc_report_text(&r, stdout);
         }
     }
@@ -331,10 +529,9 @@ static int cmd_path(int argc, char **argv)
 static int cmd_run(int argc, char **argv)
 {
     static cmd_args a;
-    if (parse_args("run", "--json --set --cycles --trace --cycles-csv --plot", argc, argv, &a)) {
-        usage(stderr);
-        return EXIT_USAGE;
-    }
+    int pa = parse_args("run", argc, argv, &a);
+    if (pa)
+        return pa > 0 ? EXIT_OK : EXIT_USAGE;
     char err[KC_OUT_PATH + 512];
     /* --cycles N is --set drive.cycles=N, validated by the schema */
     if (a.cycles && kc_sets_addf(&a.sets, err, sizeof err, "drive.cycles=%s", a.cycles)) {
@@ -355,9 +552,9 @@ static int cmd_run(int argc, char **argv)
     /* --plot: the head and tail positions of every step, collected during the run */
     kc_out *trace, *cycles_csv, *plot;
     kc_io_input(&io, "the scene", a.scene);
-    int rc = open_output("--trace", a.trace, 0, &trace);
+    int rc = open_output("--trace", a.trace, KC_OUT_STDOUT_OK, &trace);
     if (!rc)
-        rc = open_output("--cycles-csv", a.cycles_csv, 0, &cycles_csv);
+        rc = open_output("--cycles-csv", a.cycles_csv, KC_OUT_STDOUT_OK, &cycles_csv);
     if (!rc)
         rc = open_output("--plot", a.plot, KC_OUT_NAMED, &plot);
     if (rc)
@@ -387,8 +584,8 @@ static int cmd_run(int argc, char **argv)
         rc = commit_outputs();
     if (!rc) {
         if (a.json) {
-            print_json(kc_run_json(&sc, &r));
-        } else {
+            print_json(kc_run_json(&sc, &r), a.scene, &sc.def, 1);
+        } else if (!a.to_stdout) {
             kc_run_text(&sc, &r, stdout);
         }
     }
@@ -399,10 +596,9 @@ static int cmd_run(int argc, char **argv)
 static int cmd_sweep(int argc, char **argv)
 {
     static cmd_args a;
-    if (parse_args("sweep", "--json --set --grid --engine --csv --plot", argc, argv, &a)) {
-        usage(stderr);
-        return EXIT_USAGE;
-    }
+    int pa = parse_args("sweep", argc, argv, &a);
+    if (pa)
+        return pa > 0 ? EXIT_OK : EXIT_USAGE;
     const char *engine = a.engine ? a.engine : "analytic";
     if (strcmp(engine, "analytic") && strcmp(engine, "ode")) {
         fprintf(stderr, "crawl sweep: --engine %s: expected analytic or ode\n", engine);
@@ -491,7 +687,7 @@ static int cmd_sweep(int argc, char **argv)
                                                   g[k].start, "stop", g[k].stop, "count",
                                                   g[k].count));
         json_object_set_new(doc, "grid", grid);
-        print_json(doc);
+        print_json(doc, a.scene, &sc.def, strcmp(engine, "analytic") ? 1 : omp_get_max_threads());
     } else if (!rc && !a.csv)
         printf("kresling-crawl sweep: %s, engine %s, %ld points (%ld failed) in %.3f s\n", sc.file,
                engine, n, failed, secs);
@@ -521,10 +717,9 @@ static double period_arg(const char *cmd, const char *s)
 static int cmd_compare(int argc, char **argv)
 {
     static cmd_args a;
-    if (parse_args("compare", "--json --set --measured --period --plot", argc, argv, &a)) {
-        usage(stderr);
-        return EXIT_USAGE;
-    }
+    int pa = parse_args("compare", argc, argv, &a);
+    if (pa)
+        return pa > 0 ? EXIT_OK : EXIT_USAGE;
     double period = period_arg("compare", a.period);
     if (period < 0)
         return EXIT_USAGE;
@@ -573,8 +768,8 @@ static int cmd_compare(int argc, char **argv)
     if (!rc)
         rc = commit_outputs();
     if (!rc && a.json)
-        print_json(kc_compare_json(&sc, a.measured, &m, &c));
-    else if (!rc)
+        print_json(kc_compare_json(&sc, a.measured, &m, &c), a.scene, &sc.def, 1);
+    else if (!rc && !a.to_stdout)
         kc_compare_text(&sc, a.measured, &m, &c, stdout);
     kc_measured_free(&m);
     kc_comparison_free(&c);
@@ -584,10 +779,9 @@ static int cmd_compare(int argc, char **argv)
 static int cmd_fit(int argc, char **argv)
 {
     static cmd_args a;
-    if (parse_args("fit", "--json --set --measured --period --free --out", argc, argv, &a)) {
-        usage(stderr);
-        return EXIT_USAGE;
-    }
+    int pa = parse_args("fit", argc, argv, &a);
+    if (pa)
+        return pa > 0 ? EXIT_OK : EXIT_USAGE;
     double period = period_arg("fit", a.period);
     if (period < 0)
         return EXIT_USAGE;
@@ -607,7 +801,7 @@ static int cmd_fit(int argc, char **argv)
     kc_out *out; /* the scene with the fitted values */
     kc_io_input(&io, "the scene", a.scene);
     kc_io_input(&io, "the record --measured", a.measured);
-    int rc = open_output("--out", a.out, 0, &out);
+    int rc = open_output("--out", a.out, KC_OUT_STDOUT_OK, &out);
     if (rc)
         return rc;
     kc_measured m;
@@ -642,15 +836,23 @@ static int cmd_fit(int argc, char **argv)
             rc = commit_outputs();
     }
     const char *target = a.measured ? a.measured : NULL, *written = a.out && !rc ? a.out : NULL;
-    if (a.json)
-        print_json(kc_fit_json(a.scene, target, &r, written));
-    else
+    if (a.json) { /* the provenance's resolved scene: the scene with the --set options */
+        static kc_scene sc;
+        int loaded = kc_scene_load(&sc, a.scene, a.sets.v, a.sets.n, err, sizeof err) == KC_OK;
+        print_json(kc_fit_json(a.scene, target, &r, written), a.scene, loaded ? &sc.def : NULL,
+                   1);
+    } else if (!a.to_stdout) {
         kc_fit_text(a.scene, target, &r, written, stdout);
+    }
     return rc;
 }
 
 static int run(int argc, char **argv)
 {
+    if (argc == 2 && !strcmp(argv[1], "--version")) {
+        kc_version_print(stdout);
+        return EXIT_OK;
+    }
     if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") ||
         !strcmp(argv[1], "help")) {
         usage(argc < 2 ? stderr : stdout);
@@ -660,36 +862,46 @@ static int run(int argc, char **argv)
         }
         return argc < 2 ? EXIT_USAGE : EXIT_OK;
     }
-    if (!strcmp(argv[1], "path"))
-        return cmd_path(argc - 2, argv + 2);
-    if (!strcmp(argv[1], "run"))
-        return cmd_run(argc - 2, argv + 2);
-    if (!strcmp(argv[1], "sweep"))
-        return kc_sweep_mpi_main(cmd_sweep, argc, argv, EXIT_SOLVER);
-    if (!strcmp(argv[1], "compare"))
-        return cmd_compare(argc - 2, argv + 2);
-    if (!strcmp(argv[1], "fit"))
-        return cmd_fit(argc - 2, argv + 2);
-    if (!strcmp(argv[1], "schema")) {
-        int md = argc > 2 && !strcmp(argv[2], "--markdown");
-        if (argc > 2 + md) {
-            fprintf(stderr, "crawl schema: unexpected argument '%s'\n", argv[2 + md]);
-            usage(stderr);
-            return EXIT_USAGE;
-        }
-        if (md)
-            kc_schema_print_markdown(stdout);
-        else
-            kc_schema_print_text(stdout);
-        return EXIT_OK;
-    }
+    int k = find_command(argv[1]);
+    if (k >= 0)
+        return commands[k].doc.run(argc - 2, argv + 2);
     fprintf(stderr, "crawl: unknown command '%s'\n", argv[1]);
     usage(stderr);
     return EXIT_USAGE;
 }
 
+/* `crawl schema [--markdown]` */
+static int cmd_schema(int argc, char **argv)
+{
+    if (argc == 1 && (!strcmp(argv[0], "--help") || !strcmp(argv[0], "-h"))) {
+        usage_command(stdout, find_command("schema"));
+        return EXIT_OK;
+    }
+    int md = argc > 0 && !strcmp(argv[0], "--markdown");
+    if (argc > md) {
+        fprintf(stderr, "crawl schema: unexpected argument '%s'\n", argv[md]);
+        usage_command(stderr, find_command("schema"));
+        return EXIT_USAGE;
+    }
+    if (md)
+        kc_schema_print_markdown(stdout);
+    else
+        kc_schema_print_text(stdout);
+    return EXIT_OK;
+}
+
+/* `crawl sweep`: under an MPI launcher across processes (sim/cli/sweep_mpi.h) */
+static int cmd_sweep_mpi(int argc, char **argv)
+{
+    (void)argc;
+    (void)argv;
+    return kc_sweep_mpi_main(cmd_sweep, cl_argc, cl_argv, EXIT_SOLVER);
+}
+
 int main(int argc, char **argv)
 {
+    cl_argc = argc;
+    cl_argv = argv;
     kc_io_init(&io);
     int rc = run(argc, argv);
     kc_io_abort(&io); /* the outputs of a command that failed: removed */
