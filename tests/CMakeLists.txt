@@ -14,7 +14,7 @@
 # defect, explained there).
 set(KC_LSAN_ENV LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp)
 set(KC_TESTS test_kresling test_chain test_coupled test_cycle test_scene test_world test_anchor test_elastic test_elastic_table test_run test_engine test_study
-             test_stress test_snap)
+             test_stress test_snap test_provenance)
 
 # kc_add_test(NAME SOURCE LIBRARY LABELS): the test executable NAME from SOURCE linked with
 # LIBRARY, and its ctest NAME, plain and (KC_SANITIZE_TESTS) as NAME_san against LIBRARY_san
@@ -116,6 +116,14 @@ if(KC_SANITIZE_TESTS)
   set_tests_properties(sweep_san PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300
                        ENVIRONMENT "${KC_LSAN_ENV}" LABELS "cli;san")
 endif()
+
+# crawl starts near the floor (README "Start-up time"): GSL, ODE, libconfig, jansson, libcsv
+# and nettle linked statically, MPI and PLplot not linked (crawl-mpi, the plot module); the
+# plot module needs PLplot and none of the layers' libraries (it uses the executable's).
+add_test(NAME crawl_links
+         COMMAND bash -c "set -e; l=$(ldd \"$1\"); echo \"$l\"; ! grep -E 'lib(gsl|gslcblas|ode|config|jansson|csv|nettle|mpi|plplot|cairo)[.]' <<<\"$l\"; grep -q libplplot <(ldd \"$2\"); ! grep -E 'lib(gsl|ode|config|jansson)[.]' <(ldd \"$2\"); grep -q libmpi <(ldd \"$3\")"
+                 _ $<TARGET_FILE:crawl> $<TARGET_FILE:kcrawl_plot> $<TARGET_FILE:crawl-mpi>)
+set_tests_properties(crawl_links PROPERTIES LABELS cli)
 
 # The README's scene-key table is generated from the schema: it must be current.
 add_test(NAME readme_schema

@@ -4,7 +4,7 @@
 #
 #   model   model/        GSL, libm
 #   engine  sim/engine/   + ODE
-#   io      sim/io/       + libconfig, jansson, PLplot, libcsv
+#   io      sim/io/       + libconfig, jansson, PLplot, libcsv, nettle
 #   study   sim/study/    + OpenMP
 #   cli     sim/cli/      + MPI
 #
@@ -16,7 +16,7 @@
 #                                            a program linked against kc_engine alone: its
 #                                            shared libraries (ldd) must include libode and
 #                                            libgsl and none of libplplot, libjansson,
-#                                            libconfig, libcsv, libgomp, libmpi; LINKS, the
+#                                            libconfig, libcsv, libnettle, libgomp, libmpi; LINKS, the
 #                                            libraries CMake links it with, one a line
 #                                            (tests/CMakeLists.txt kc_link_closure: ldd does
 #                                            not see a library the linker dropped as unused),
@@ -45,7 +45,7 @@ NAMES=(model engine io study cli)
 lib_rank() {
     case $1 in
     ode/*) R=1 ;;
-    libconfig.h | jansson.h | plplot.h | plplot/* | plConfig.h | csv.h) R=2 ;;
+    libconfig.h | jansson.h | plplot.h | plplot/* | plConfig.h | csv.h | nettle/*) R=2 ;;
     omp.h) R=3 ;;
     mpi.h) R=4 ;;
     *) R=0 ;;
@@ -124,7 +124,7 @@ check_links() {
     for l in libode libgsl; do # the check sees the libraries at all
         grep -q "$l" <<<"$libs" || { echo "$bin: does not need $l (ldd):"; echo "$libs"; bad=1; }
     done
-    for l in libplplot libjansson libconfig libcsv libgomp libmpi; do
+    for l in libplplot libjansson libconfig libcsv libnettle libgomp libmpi; do
         if grep -q "$l" <<<"$libs"; then
             echo "$bin: needs $l, a library of a layer above the engine: $(grep "$l" <<<"$libs" | head -1)"
             bad=1
@@ -134,7 +134,7 @@ check_links() {
         [ -r "$links" ] || { echo "check_layers: $links: cannot read" >&2; return 2; }
         grep -qx kc_engine "$links" || { echo "$links: no kc_engine"; bad=1; }
         local above
-        above=$(grep -E '^kc_(io|study|sim)|PkgConfig::(LIBCONFIG|JANSSON|PLPLOT)|OpenMP::|MPI::|lib(config|jansson|plplot|csv|gomp|omp|mpi)[^/]*$' "$links")
+        above=$(grep -E '^kc_(io|study|sim)|PkgConfig::(LIBCONFIG|JANSSON|PLPLOT|NETTLE)|OpenMP::|MPI::|lib(config|jansson|plplot|csv|nettle|gomp|omp|mpi)[^/]*$' "$links")
         if [ -n "$above" ]; then
             echo "$links: links above the engine:" $above
             bad=1

@@ -759,5 +759,13 @@ check "PLplot not loaded without --plot" is "$(LD_DEBUG=files "$CRAWL" path "$PR
 check "PLplot loaded by --plot" [ "$(LD_DEBUG=files "$CRAWL" path "$PROTO" --plot "$T/ld.png" 2>&1 >/dev/null | grep -c 'file=libplplot')" -gt 0 ]
 check "MPI not loaded by crawl" is "$(LD_DEBUG=files "$CRAWL" path "$PROTO" --json 2>&1 >/dev/null | grep -c 'file=libmpi')" 0
 
+# LICENSE and CITATION.cff
+check "LICENSE: the GPL version 3" grep -q '^ *GNU GENERAL PUBLIC LICENSE$' LICENSE
+check "LICENSE: version 3 text" grep -q 'Version 3, 29 June 2007' LICENSE
+check "CITATION.cff: cff-version 1.2.0" grep -qx 'cff-version: 1.2.0' CITATION.cff
+check "CITATION.cff: the project's version" grep -qx "version: $V" CITATION.cff
+check "CITATION.cff: GPL-3.0-or-later" grep -qx 'license: GPL-3.0-or-later' CITATION.cff
+check "CITATION.cff: the paper (README's title) as preferred citation" is "$(sed -n '/^preferred-citation:/,$p' CITATION.cff | grep -c 'Peristaltic locomotion without digital controllers')" 1
+
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]

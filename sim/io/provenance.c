@@ -20,15 +20,21 @@
 #define KC_STR2(x) #x
 #define KC_STR(x) KC_STR2(x)
 
+/* The digest of ctx in hex[65]. */
+static void digest_hex(struct sha256_ctx *ctx, char hex[65])
+{
+    uint8_t d[SHA256_DIGEST_SIZE];
+    sha256_digest(ctx, sizeof d, d);
+    for (size_t k = 0; k < sizeof d; k++)
+        snprintf(hex + 2 * k, 3, "%02x", d[k]);
+}
+
 void kc_sha256_hex(const void *data, size_t n, char hex[65])
 {
     struct sha256_ctx ctx;
-    uint8_t d[SHA256_DIGEST_SIZE];
     sha256_init(&ctx);
     sha256_update(&ctx, n, data);
-    sha256_digest(&ctx, sizeof d, d);
-    for (size_t k = 0; k < sizeof d; k++)
-        snprintf(hex + 2 * k, 3, "%02x", d[k]);
+    digest_hex(&ctx, hex);
 }
 
 /* The SHA-256 of FILE's bytes in hex[65]; 0, or -1 when it cannot be read. */
@@ -38,7 +44,7 @@ static int sha256_file(const char *file, char hex[65])
     if (!f)
         return -1;
     struct sha256_ctx ctx;
-    uint8_t buf[65536], d[SHA256_DIGEST_SIZE];
+    uint8_t buf[65536];
     size_t got;
     sha256_init(&ctx);
     while ((got = fread(buf, 1, sizeof buf, f)) > 0)
@@ -47,9 +53,7 @@ static int sha256_file(const char *file, char hex[65])
     fclose(f);
     if (bad)
         return -1;
-    sha256_digest(&ctx, sizeof d, d);
-    for (size_t k = 0; k < sizeof d; k++)
-        snprintf(hex + 2 * k, 3, "%02x", d[k]);
+    digest_hex(&ctx, hex);
     return 0;
 }
 

@@ -13,7 +13,8 @@
  * Paired: every round runs each case once, in an order rotated from round to round, and the
  * ratio of each case to the bare run of the same round is taken; reported are the medians of
  * the times and of those ratios over N rounds (--reps, default 300) after 10 untimed ones.
- * BINARY defaults to crawl and bench_bare beside this executable.
+ * BINARY defaults to crawl and bench_bare beside this executable. A case that fails in the
+ * first round is left out (e.g. --version of a crawl older than it).
  *
  * Output: a Markdown table on stdout; the same numbers as CSV in --out (default
  * bench_startup.csv in the current directory), written to FILE.tmp and renamed.
@@ -22,6 +23,7 @@
 #define _POSIX_C_SOURCE 200809L
 
 #include <fcntl.h>
+#include <math.h>
 #include <spawn.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -127,13 +129,25 @@ int main(int argc, char **argv)
             return EXIT_FAILED;
         }
     }
+    /* a case that fails in the first round is left out (an older crawl without --version);
+     * bare and path must run */
+    int on[N_CASES];
+    for (int c = 0; c < N_CASES; c++) {
+        on[c] = time_one(cmds[c]) >= 0;
+        if (!on[c])
+            fprintf(stderr, "bench_startup: %s %s failed: %s\n", cmds[c][0],
+                    cmds[c][1] ? cmds[c][1] : "",
+                    c == BARE || c == PATH ? "stopped (run from the source root)" : "left out");
+    }
+    if (!on[BARE] || !on[PATH])
+        return EXIT_FAILED;
     for (int r = -10; r < reps; r++) {
-        double round[N_CASES];
+        double round[N_CASES] = {0};
         for (int k = 0; k < N_CASES; k++) {
             int c = (k + (r < 0 ? 0 : r)) % N_CASES; /* rotated order */
-            if ((round[c] = time_one(cmds[c])) < 0) {
-                fprintf(stderr, "bench_startup: %s %s failed (run from the source root)\n",
-                        cmds[c][0], cmds[c][1] ? cmds[c][1] : "");
+            if (on[c] && (round[c] = time_one(cmds[c])) < 0) {
+                fprintf(stderr, "bench_startup: %s %s failed\n", cmds[c][0],
+                        cmds[c][1] ? cmds[c][1] : "");
                 return EXIT_FAILED;
             }
         }
@@ -146,13 +160,14 @@ int main(int argc, char **argv)
     }
     double med_t[N_CASES], med_ratio[N_CASES];
     for (int c = 0; c < N_CASES; c++) {
-        med_t[c] = median(t[c], reps);
-        med_ratio[c] = median(ratio[c], reps);
+        med_t[c] = on[c] ? median(t[c], reps) : NAN;
+        med_ratio[c] = on[c] ? median(ratio[c], reps) : NAN;
     }
     printf("crawl: %s, %d paired rounds\n\n| case | median ms | median ratio to bare |\n"
            "|---|---|---|\n", crawl, reps);
     for (int c = 0; c < N_CASES; c++)
-        printf("| %s | %.3f | %.2f |\n", case_name[c], 1e3 * med_t[c], med_ratio[c]);
+        if (on[c])
+            printf("| %s | %.3f | %.2f |\n", case_name[c], 1e3 * med_t[c], med_ratio[c]);
     printf("\ntarget: path within %.1f x bare: %s\n", TARGET_RATIO,
            med_ratio[PATH] <= TARGET_RATIO ? "met" : "not met");
     char tmp[4096];
@@ -162,7 +177,9 @@ int main(int argc, char **argv)
     if (f) {
         fprintf(f, "case,rounds,median_ms,median_ratio_to_bare\n");
         for (int c = 0; c < N_CASES; c++)
-            fprintf(f, "%s,%d,%.6f,%.6f\n", case_name[c], reps, 1e3 * med_t[c], med_ratio[c]);
+            if (on[c])
+                fprintf(f, "%s,%d,%.6f,%.6f\n", case_name[c], reps, 1e3 * med_t[c],
+                        med_ratio[c]);
         ok = fclose(f) == 0 && rename(tmp, out) == 0;
     }
     if (!ok) {
