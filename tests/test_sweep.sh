@@ -95,6 +95,9 @@ if [ -z "${mpi_skip:-}" ]; then
         run mpi2 sweep "$PROTO" "${G[@]}" "${RIGID[@]}" --json
         check "mpirun --json: one document with the points" \
             jq -se 'length == 1 and .[0].points == 24 and .[0].failed == 4' "$T/out" >/dev/null
+        # crawl hands over to crawl-mpi (execv): the command line stays the one given
+        check "mpirun --json: the provenance's command line is crawl's" \
+            jq -e --arg c "$CRAWL" '.provenance.command_line[0:2] == [$c, "sweep"]' "$T/out" >/dev/null
     fi
     run mpi2 sweep "$PROTO" "${ODE[@]}" --csv "$T/ode_mpi.csv"
     check "ode sweep under mpirun -n 2 exits 0" is "$rc" 0

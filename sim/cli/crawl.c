@@ -308,9 +308,9 @@ static int parse_args_(const char *cmd, int argc, char **argv, cmd_args *a)
         const char *s = argv[i];
         int o = s[0] == '-' ? cmd_option(k, s) : -1, more = i + 1 < argc;
         if (o == O_JSON) {
-            a->json = 1;
-            if (claim_stdout(a, "--json"))
+            if (!a->json && claim_stdout(a, "--json"))
                 return -1;
+            a->json = 1;
             continue;
         }
         if (o >= 0 && !more) {

@@ -15,8 +15,7 @@ int kc_sweep_mpi_main(int (*cmd)(int, char **), int argc, char **argv, int exit_
         return cmd(argc - 2, argv + 2);
     char path[4096], err[8192];
     if (kc_companion_path(KC_MPI_EXE, path, sizeof path, err, sizeof err) == 0) {
-        argv[0] = path;
-        execv(path, argv);
+        execv(path, argv); /* argv[0] stays as given: the provenance's command line */
         snprintf(err, sizeof err, "%s: %s", path, strerror(errno));
     }
     fprintf(stderr, "crawl sweep: started by an MPI launcher (%s is set), but the MPI build "
