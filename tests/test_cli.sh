@@ -668,7 +668,7 @@ check "--version: the project's version" is "$(head -1 "$T/out")" "crawl (kresli
 check "--version: GSL as pkg-config has it" has "$T/out" "gsl $(pkg-config --modversion gsl)"
 check "--version: ODE as pkg-config has it" has "$T/out" "ode $(pkg-config --modversion ode)"
 GITREV=unknown
-if command -v git >/dev/null && git rev-parse --short=12 HEAD >/dev/null 2>&1; then
+if command -v git >/dev/null && [ "$(realpath "$(git rev-parse --show-toplevel 2>/dev/null)")" = "$(realpath .)" ]; then
     GITREV=$(git rev-parse --short=12 HEAD)
 fi
 check "--version: the git revision" grep -qE "^git revision: $GITREV(-dirty)?\$" "$T/out"
