@@ -145,8 +145,13 @@ endfunction()
 # kc_add_crawl(SUFFIX FLAGS...): crawl${SUFFIX}, crawl-mpi${SUFFIX} and the plot module
 # kcrawl_plot${SUFFIX}.so beside them. The module's references to the layers resolve against
 # the executable that loads it (its kc_* symbols are exported); it links only PLplot.
+# An installed crawl finds the plot module in LIBDIR/kcrawl, searched relative to its own
+# directory (sim/cli/companion.h): the install rules put kcrawl_plot.so there.
+include(GNUInstallDirs)
+file(RELATIVE_PATH KC_COMPANION_LIBDIR ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR}/kcrawl)
 function(kc_add_crawl suffix)
-  set(names -DKC_MPI_EXE="crawl-mpi${suffix}" -DKC_PLOT_MODULE_FILE="kcrawl_plot${suffix}.so")
+  set(names -DKC_MPI_EXE="crawl-mpi${suffix}" -DKC_PLOT_MODULE_FILE="kcrawl_plot${suffix}.so"
+            -DKC_COMPANION_LIBDIR="${KC_COMPANION_LIBDIR}/")
   add_executable(crawl${suffix} ${KC_CLI_SOURCES} sim/cli/sweep_serial.c)
   add_executable(crawl-mpi${suffix} ${KC_CLI_SOURCES} sim/cli/sweep_mpi.c)
   target_link_libraries(crawl-mpi${suffix} PRIVATE MPI::MPI_C)

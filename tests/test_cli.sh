@@ -753,6 +753,11 @@ check "crawl alone (no plot module beside it): path runs" is "$rc/$(jq -r .prove
 check "crawl alone: --plot exits 1" is "$rc" 1
 check "crawl alone: --plot names the module it looked for" grep -qE "the plot module: kcrawl_plot(_san)?\.so not found \(looked for $T/alone/kcrawl_plot" "$T/err"
 check "crawl alone: no plot written" [ ! -e "$T/alone.png" ]
+# an installed layout: the module in the second place looked for (BINDIR/../LIBDIR/kcrawl)
+M=$(sed -n 's/.* and \([^ ]*kcrawl_plot[_a-z]*\.so\)) .*/\1/p' "$T/err")
+mkdir -p "$(dirname "$M")" && cp "$(dirname "$CRAWL")/$(basename "$M")" "$M"
+"$A" path "$PROTO" --plot "$T/alone.png" >"$T/out" 2>"$T/err"; rc=$?
+check "crawl with the module in its install place: --plot writes a PNG" is "$rc/$(head -c 4 "$T/alone.png" | od -An -c | tr -d ' ')" "0/211PNG"
 OMPI_COMM_WORLD_SIZE=1 "$A" sweep "$PROTO" --grid segments.1.lambda=0.55:0.65:2 >"$T/out" 2>"$T/err"; rc=$?
 check "crawl alone under an MPI launcher: sweep exits 1, names crawl-mpi" is "$rc/$(grep -cE 'started by an MPI launcher \(OMPI_COMM_WORLD_SIZE is set\), but the MPI build cannot be run: crawl-mpi(_san)? not found' "$T/err")" "1/1"
 check "PLplot not loaded without --plot" is "$(LD_DEBUG=files "$CRAWL" path "$PROTO" --json 2>&1 >/dev/null | grep -c 'file=libplplot')" 0

@@ -7,8 +7,12 @@
 #include <string.h>
 #include <unistd.h>
 
-/* The search places, relative to the executable's directory. */
-static const char *const places[] = {"", "../lib/kcrawl/"};
+/* The search places, relative to the executable's directory: the directory itself, and the
+ * install's LIBDIR/kcrawl/ as seen from its BINDIR (CMakeLists.txt, GNUInstallDirs). */
+#ifndef KC_COMPANION_LIBDIR
+#define KC_COMPANION_LIBDIR "../lib/kcrawl/"
+#endif
+static const char *const places[] = {"", KC_COMPANION_LIBDIR};
 
 int kc_companion_path(const char *name, char *path, size_t n, char *err, size_t n_err)
 {

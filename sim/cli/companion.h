@@ -4,8 +4,9 @@
  * module kcrawl_plot.so (sim/cli/plot_module.h). Both are searched, in this order, in
  *   1. the directory of the running executable (/proc/self/exe): the build tree, and an
  *      install's bin/ for crawl-mpi;
- *   2. that directory's ../lib/kcrawl/: an installed tree (PREFIX/bin/crawl,
- *      PREFIX/lib/kcrawl/kcrawl_plot.so).
+ *   2. the install's LIBDIR/kcrawl/ seen from its BINDIR (KC_COMPANION_LIBDIR, from CMake's
+ *      GNUInstallDirs: ../lib/kcrawl/ for PREFIX/bin/crawl and PREFIX/lib/kcrawl/kcrawl_plot.so;
+ *      ../lib/x86_64-linux-gnu/kcrawl/ with the prefix /usr on Debian).
  * The sanitized flavour (crawl_san) looks for crawl-mpi_san and kcrawl_plot_san.so: the
  * names are compiled in (KC_MPI_EXE, KC_PLOT_MODULE_FILE). */
 #ifndef KC_COMPANION_H
