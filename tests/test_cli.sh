@@ -667,11 +667,14 @@ run --version; check "--version exits 0" is "$rc" 0
 check "--version: the project's version" is "$(head -1 "$T/out")" "crawl (kresling-crawl) $V"
 check "--version: GSL as pkg-config has it" has "$T/out" "gsl $(pkg-config --modversion gsl)"
 check "--version: ODE as pkg-config has it" has "$T/out" "ode $(pkg-config --modversion ode)"
-GITREV=unknown
+# the git revision: a commit of this checkout that HEAD contains (the build captured it;
+# commits since the last build are allowed), or "unknown" when the sources are no checkout
+REV=$(sed -n 's/^git revision: \([0-9a-f]\{12\}\)\(-dirty\)\{0,1\}$/\1/p' "$T/out")
 if command -v git >/dev/null && [ "$(realpath "$(git rev-parse --show-toplevel 2>/dev/null)")" = "$(realpath .)" ]; then
-    GITREV=$(git rev-parse --short=12 HEAD)
+    check "--version: the git revision is a commit of HEAD's history" git merge-base --is-ancestor "${REV:-none}" HEAD
+else
+    check "--version: git revision unknown outside a checkout" grep -qx "git revision: unknown" "$T/out"
 fi
-check "--version: the git revision" grep -qE "^git revision: $GITREV(-dirty)?\$" "$T/out"
 run path "$PROTO" --json; cp "$T/out" "$T/prov.json"
 check "provenance: tool and version" jqt "$T/prov.json" ".provenance.tool == \"kresling-crawl\" and .provenance.version == \"$V\""
 check "provenance: the git revision of --version" is "$(jq -r .provenance.git_revision "$T/prov.json")" "$(sed -n 's/^git revision: //p' <("$CRAWL" --version))"
