@@ -30,14 +30,26 @@ static void strip_seconds(json_t *j)
     }
 }
 
-/* The documents of two results are equal but for the wall times. */
+/* The resolved scene's hash in a document's provenance (NULL: none). */
+static const char *resolved_hash(json_t *doc)
+{
+    json_t *p = json_object_get(json_object_get(doc, "provenance"), "scene");
+    return json_string_value(json_object_get(p, "resolved_sha256"));
+}
+
+/* The documents of two results are equal but for the wall times and the provenance, whose
+ * resolved scene hashes are equal (a file and its text: the file's own hash differs). */
 static int same_doc(const kcrawl_result *a, const kcrawl_result *b)
 {
     json_t *x = json_loads(kcrawl_result_json(a), 0, NULL);
     json_t *y = json_loads(kcrawl_result_json(b), 0, NULL);
+    const char *hx = resolved_hash(x), *hy = resolved_hash(y);
+    int eq = hx && hy && !strcmp(hx, hy) && strlen(hx) == 64;
+    json_object_del(x, "provenance");
+    json_object_del(y, "provenance");
     strip_seconds(x);
     strip_seconds(y);
-    int eq = x && y && json_equal(x, y);
+    eq = eq && x && y && json_equal(x, y);
     json_decref(x);
     json_decref(y);
     return eq;

@@ -396,19 +396,3 @@ int kc_replay_save(const kc_def *d, const kc_run_result *r, kc_replay *rp, int f
     kc_replay_model_free(&m);
     return st;
 }
-
-int kc_replay_still(const kc_def *d, const kc_run_result *r, kc_replay *rp, double t, kc_out *out,
-                    char *err, size_t n)
-{
-    static kc_replay_model m;
-    kc_error e;
-    int st = kc_replay_finish(rp);
-    if (!st && (st = kc_replay_model_init(&m, d, r, &e)))
-        snprintf(err, n, "--frame: %s", e.text);
-    else if (!st && rp->n == 0)
-        snprintf(err, n, "--frame: the run took no steps"), st = KC_EDOM;
-    else if (!st)
-        st = kc_replay_plot(out, &m, rp, kc_replay_find(rp, t), err, n);
-    kc_replay_model_free(&m);
-    return st;
-}

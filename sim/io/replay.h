@@ -110,7 +110,9 @@ enum { KC_REPLAY_HTML, KC_REPLAY_GLB, KC_REPLAY_GLTF };
 #define KC_REPLAY_ALLOWED ".html, .htm, .glb, .gltf"
 int kc_replay_format(const char *file, char *err, size_t n);
 /* After a run that collected rp (kc_replay_collect): the replay of definition d in format fmt
- * to out (title: shown on the page), or the still at time t (s) to a named kc_out (PLplot). */
+ * to out (title: shown on the page), or the still at time t (s) to a named kc_out (PLplot:
+ * kc_replay_plot and kc_replay_still are in sim/io/replay_plot.c, built into the plot module
+ * that crawl loads on demand, sim/cli/plot_module.h). */
 int kc_replay_save(const kc_def *d, const kc_run_result *r, kc_replay *rp, int fmt, FILE *out,
                    const char *title, char *err, size_t n);
 int kc_replay_still(const kc_def *d, const kc_run_result *r, kc_replay *rp, double t, kc_out *out,

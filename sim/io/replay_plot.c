@@ -255,3 +255,20 @@ int kc_replay_plot(kc_out *out, const kc_replay_model *m, const kc_replay *rp, l
     free(cv.it);
     return kc_pl_plot_end(err, n);
 }
+
+/* (here, not in replay.c: the still is drawn by PLplot, in the plot module) */
+int kc_replay_still(const kc_def *d, const kc_run_result *r, kc_replay *rp, double t, kc_out *out,
+                    char *err, size_t n)
+{
+    static kc_replay_model m;
+    kc_error e;
+    int st = kc_replay_finish(rp);
+    if (!st && (st = kc_replay_model_init(&m, d, r, &e)))
+        snprintf(err, n, "--frame: %s", e.text);
+    else if (!st && rp->n == 0)
+        snprintf(err, n, "--frame: the run took no steps"), st = KC_EDOM;
+    else if (!st)
+        st = kc_replay_plot(out, &m, rp, kc_replay_find(rp, t), err, n);
+    kc_replay_model_free(&m);
+    return st;
+}

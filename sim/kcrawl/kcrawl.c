@@ -4,6 +4,7 @@
 
 #include <jansson.h>
 #include <math.h>
+#include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -12,6 +13,7 @@
 #include "model/status.h"
 #include "sim/engine/engine.h"
 #include "sim/engine/paths.h"
+#include "sim/io/provenance.h"
 #include "sim/io/report.h"
 #include "sim/io/runs.h"
 #include "sim/io/scene.h"
@@ -153,9 +155,17 @@ void kcrawl_result_free(kcrawl_result *r)
     free(r);
 }
 
-/* A new result holding doc's text (doc released); NULL when out of memory. */
-static kcrawl_result *result_of(json_t *doc)
+/* A new result holding doc's text (doc released) with its provenance (sim/io/provenance.h:
+ * the command line is the library's call, e.g. ["libkcrawl", "run"]; a scene given as text
+ * has its text's hash); NULL when out of memory. */
+static kcrawl_result *result_of(json_t *doc, const kcrawl_scene *s, const char *call,
+                                int threads)
 {
+    char *argv[] = {"libkcrawl", (char *)call};
+    if (doc)
+        json_object_set_new(doc, "provenance",
+                            kc_provenance_json_src(2, argv, s->sc.file, s->text, &s->sc.def,
+                                                   threads));
     kcrawl_result *r = calloc(1, sizeof *r);
     if (r && doc)
         r->json = json_dumps(doc, KC_JSON_FLAGS);
@@ -209,7 +219,7 @@ int kcrawl_path(const kcrawl_scene *s, kcrawl_result **out, kcrawl_error *err)
         kc_report r = kc_report_of(sc, p);
         if (sc->def.analysis == KC_ANALYSIS_PATH && sc->def.n_segments == 2)
             kc_stage_skipped(&r.stages, "landscape", "no --landscape");
-        if (!(*out = result_of(kc_report_json(&r))))
+        if (!(*out = result_of(kc_report_json(&r), s, "path", 1)))
             st = fail(err, KC_ENOMEM, "out of memory");
     }
     kc_paths_free(p);
@@ -231,7 +241,7 @@ int kcrawl_run(const kcrawl_scene *s, unsigned flags, kcrawl_result **out, kcraw
     kcrawl_result *res = NULL;
     if (st)
         fail_e(err, &e);
-    else if (!(res = result_of(kc_run_json(&s->sc, &r))))
+    else if (!(res = result_of(kc_run_json(&s->sc, &r), s, "run", 1)))
         st = fail(err, KC_ENOMEM, "out of memory");
     if (res && (flags & KCRAWL_TRACE)) {
         res->n_rows = t.n;
@@ -291,7 +301,8 @@ int kcrawl_sweep(const kcrawl_scene *s, const char *const *grids, int n_grids,
     kcrawl_result *res = NULL;
     if (st)
         fail(err, st, msg);
-    else if (!(res = result_of(kc_sweep_json(s->sc.file, engine, g, n_grids, rows, n, secs))) ||
+    else if (!(res = result_of(kc_sweep_json(s->sc.file, engine, g, n_grids, rows, n, secs), s,
+                                   "sweep", strcmp(engine, "analytic") ? 1 : omp_get_max_threads())) ||
              table_names(res, nc, g, n_grids, n_seg, 1) ||
              !(res->data = malloc((size_t)n * (size_t)nc * sizeof *res->data)) ||
              !(res->errors = malloc((size_t)n * sizeof *res->errors))) {

@@ -41,6 +41,10 @@ crawl_args=()
 for s in "${sets[@]}"; do crawl_args+=(--set "$s"); done
 "$t/p/bin/crawl" run "$scene" --json "${crawl_args[@]}" | norm >"$t/want.json"
 [ -s "$t/want.json" ] || bad "the installed crawl gives no JSON"
+# the installed crawl finds its plot module (LIBDIR/kcrawl) and crawl-mpi (beside it)
+[ -x "$t/p/bin/crawl-mpi" ] || bad "not installed: bin/crawl-mpi"
+"$t/p/bin/crawl" path "$scene" --plot "$t/path.png" >/dev/null && [ -s "$t/path.png" ] ||
+    bad "the installed crawl cannot plot (its plot module)"
 
 # (1) pkg-config and cc, against the moved prefix too
 build_pc() { # build_pc PREFIX OUT
