@@ -95,15 +95,21 @@ add_test(NAME engine_only_links
                  ${CMAKE_CURRENT_BINARY_DIR}/engine_only.links)
 set_tests_properties(engine_only_links PROPERTIES LABELS unit)
 
+# kc_add_cli_test(NAME SCRIPT): the shell test SCRIPT (tests/cli_common.sh) against crawl, and
+# (KC_SANITIZE_TESTS) as NAME_san against crawl_san.
+function(kc_add_cli_test name script)
+  add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -E env CRAWL=$<TARGET_FILE:crawl>
+           bash ${CMAKE_CURRENT_SOURCE_DIR}/${script})
+  set_tests_properties(${name} PROPERTIES LABELS cli)
+  if(KC_SANITIZE_TESTS)
+    add_test(NAME ${name}_san COMMAND ${CMAKE_COMMAND} -E env CRAWL=$<TARGET_FILE:crawl_san>
+             bash ${CMAKE_CURRENT_SOURCE_DIR}/${script})
+    set_tests_properties(${name}_san PROPERTIES ENVIRONMENT "${KC_LSAN_ENV}" LABELS "cli;san")
+  endif()
+endfunction()
+
 # The command-line tool, end to end: exit codes, error texts, JSON schema, atomic outputs.
-add_test(NAME cli COMMAND ${CMAKE_COMMAND} -E env CRAWL=$<TARGET_FILE:crawl>
-         bash ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh)
-set_tests_properties(cli PROPERTIES LABELS cli)
-if(KC_SANITIZE_TESTS)
-  add_test(NAME cli_san COMMAND ${CMAKE_COMMAND} -E env CRAWL=$<TARGET_FILE:crawl_san>
-           bash ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh)
-  set_tests_properties(cli_san PROPERTIES ENVIRONMENT "${KC_LSAN_ENV}" LABELS "cli;san")
-endif()
+kc_add_cli_test(cli test_cli.sh)
 
 # crawl sweep serially, with 2 OpenMP threads and under mpirun: byte-identical CSV files
 # (exit 77, shown as skipped, only when mpirun cannot start 2 processes on this machine).
@@ -147,14 +153,7 @@ add_test(NAME replay_gltf
                  ${CMAKE_CURRENT_SOURCE_DIR}/test_replay_gltf.mjs ${CMAKE_BINARY_DIR}/viewer)
 set_tests_properties(replay_gltf PROPERTIES LABELS cli TIMEOUT 120)
 # crawl run --animate / --frame end to end: errors, formats, the still (tests/test_replay_cli.sh)
-add_test(NAME replay_cli COMMAND ${CMAKE_COMMAND} -E env CRAWL=$<TARGET_FILE:crawl>
-         bash ${CMAKE_CURRENT_SOURCE_DIR}/test_replay_cli.sh)
-set_tests_properties(replay_cli PROPERTIES LABELS cli)
-if(KC_SANITIZE_TESTS)
-  add_test(NAME replay_cli_san COMMAND ${CMAKE_COMMAND} -E env CRAWL=$<TARGET_FILE:crawl_san>
-           bash ${CMAKE_CURRENT_SOURCE_DIR}/test_replay_cli.sh)
-  set_tests_properties(replay_cli_san PROPERTIES ENVIRONMENT "${KC_LSAN_ENV}" LABELS "cli;san")
-endif()
+kc_add_cli_test(replay_cli test_replay_cli.sh)
 # Without npm the configuration stops, saying why and what to install.
 add_test(NAME replay_no_npm
          COMMAND bash -c "d=$(mktemp -d); trap 'rm -rf \"$d\"' EXIT; ! cmake -S \"$1\" -B \"$d\" -DKC_NPM=KC_NPM-NOTFOUND >\"$d.log\" 2>&1 && grep -q 'npm or node not found: the 3D replay' \"$d.log\"; rc=$?; rm -f \"$d.log\"; exit $rc"

@@ -4,31 +4,9 @@
 # Usage (from any directory): CRAWL=build/crawl bash tests/test_cli.sh   (needs jq)
 # shellcheck disable=SC2016  # jq and awk programs are single-quoted on purpose
 set -u
-CRAWL=${CRAWL:?set CRAWL to the crawl binary}
-# Runs from any directory: a relative CRAWL is taken from here, then the paths below are the
-# source root's.
-case $CRAWL in /*) ;; */*) CRAWL=$PWD/$CRAWL ;; esac
-cd "$(dirname "$0")/.." || exit 2
 command -v jq >/dev/null || { echo "test_cli.sh: jq is required" >&2; exit 2; }
-PROTO=scenes/prototype.cfg
-T=$(mktemp -d) || exit 2
-trap 'rm -rf "$T"' EXIT
-
-pass=0 fail=0
-check() { # check DESCRIPTION COMMAND... : the command must succeed
-    local what=$1; shift
-    if "$@"; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL: $what" >&2; fi
-}
-# run ARGS...: crawl's stdout in $T/out, stderr in $T/err, exit status in $rc. A sanitizer
-# report is a failure of its own.
-run() {
-    "$CRAWL" "$@" >"$T/out" 2>"$T/err"; rc=$?
-    if grep -qE 'Sanitizer|runtime error' "$T/err"; then
-        fail=$((fail + 1)); echo "FAIL: sanitizer report from: crawl $*" >&2; cat "$T/err" >&2
-    fi
-}
-is() { [ "$1" = "$2" ] || { echo "  got '$1', want '$2'" >&2; return 1; }; }
-has() { grep -qF -- "$2" "$1" || { echo "  $1 lacks '$2':" >&2; head -3 "$1" >&2; return 1; }; }
+# shellcheck source=tests/cli_common.sh
+. "$(dirname "$0")/cli_common.sh"
 # jqt FILE EXPR: EXPR is true for the JSON in FILE (abs and near(a; b; tol) are defined)
 jqt() {
     jq -e "def abs: if . < 0 then -. else . end; def near(a; b; t): ((a - b) | abs) <= t; $2" \

@@ -5,25 +5,8 @@
 # shapes), different at two times (before and after the first stretch jump).
 # Usage (from any directory): CRAWL=build/crawl bash tests/test_replay_cli.sh
 set -u
-CRAWL=${CRAWL:?set CRAWL to the crawl binary}
-case $CRAWL in /*) ;; */*) CRAWL=$PWD/$CRAWL ;; esac
-cd "$(dirname "$0")/.." || exit 2
-PROTO=scenes/prototype.cfg
-T=$(mktemp -d) || exit 2
-trap 'rm -rf "$T"' EXIT
-pass=0 fail=0
-check() {
-    local what=$1; shift
-    if "$@"; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL: $what" >&2; fi
-}
-run() {
-    "$CRAWL" "$@" >"$T/out" 2>"$T/err"; rc=$?
-    if grep -qE 'Sanitizer|runtime error' "$T/err"; then
-        fail=$((fail + 1)); echo "FAIL: sanitizer report from: crawl $*" >&2; cat "$T/err" >&2
-    fi
-}
-is() { [ "$1" = "$2" ] || { echo "  got '$1', want '$2'" >&2; return 1; }; }
-has() { grep -qF -- "$2" "$1" || { echo "  $1 lacks '$2':" >&2; head -3 "$1" >&2; return 1; }; }
+# shellcheck source=tests/cli_common.sh
+. "$(dirname "$0")/cli_common.sh"
 
 # errors: exit 2 before any work, nothing written
 run run $PROTO --animate "$T/x.obj"
