@@ -400,6 +400,20 @@ typedef struct {
     double F[6], pq[2], dp[KC_ELASTIC_MAX_LINKS + 1], dq[KC_ELASTIC_MAX_LINKS + 1];
 } evalst;
 
+/* *d = *s for a chain of n links: only the entries in use (a whole evalst is 33 kB, its
+ * Hessian sized for KC_ELASTIC_MAX_LINKS; copied whole it was 14 % of `crawl path`). */
+static void evalst_copy(evalst *d, const evalst *s, int n)
+{
+    size_t nn = sizeof(double), m = (size_t)n + 1;
+    d->U = s->U;
+    memcpy(d->g, s->g, m * nn);
+    memcpy(d->H, s->H, (size_t)(n * n) * nn);
+    memcpy(d->F, s->F, sizeof d->F);
+    memcpy(d->pq, s->pq, sizeof d->pq);
+    memcpy(d->dp, s->dp, m * nn);
+    memcpy(d->dq, s->dq, m * nn);
+}
+
 static double eval(const chain2d *c, const double *th, evalst *e)
 {
     return e->U = energy_full(c, th, e->g, e->H, e->F, e->pq, e->dp, e->dq);
@@ -437,7 +451,7 @@ static int solve(const chain2d *c, double *th, evalst *out, double *L)
         }
         if (mu == 0.0 && (final || smax < SOLVE_STEP_TOL)) {
             if (cur != out)
-                *out = *cur;
+                evalst_copy(out, cur, n);
             return it;
         }
         trial[0] = th[0];

@@ -139,16 +139,22 @@ static int segment_error(const kc_def *d, int i, int st, const char *bad, kc_err
     return kc_error_set(err, KC_ESCENE, key, range, "%.15g is out of range", v);
 }
 
-int kc_def_check_segments(const kc_def *d, kc_error *err)
+/* The segments of d, initialised into seg (each once: the set-up is 0.3 M instructions). */
+static int init_segments(const kc_def *d, kc_segment seg[KC_MAX_SEGMENTS], kc_error *err)
 {
     for (int i = 0; i < d->n_segments; i++) {
-        kc_segment seg;
         const char *bad = NULL;
-        int st = kc_segment_init(&seg, &d->segments[i].p, d->analysis == KC_ANALYSIS_PATH, &bad);
+        int st = kc_segment_init(&seg[i], &d->segments[i].p, d->analysis == KC_ANALYSIS_PATH, &bad);
         if (st != KC_OK)
             return segment_error(d, i, st, bad, err);
     }
     return KC_OK;
+}
+
+int kc_def_check_segments(const kc_def *d, kc_error *err)
+{
+    kc_segment seg[KC_MAX_SEGMENTS];
+    return init_segments(d, seg, err);
 }
 
 int kc_def_masses(const kc_def *d, const kc_segment *seg, double plate[KC_MAX_SEGMENTS + 1],
@@ -197,14 +203,9 @@ int kc_def_masses(const kc_def *d, const kc_segment *seg, double plate[KC_MAX_SE
     return KC_OK;
 }
 
-int kc_def_check_crawl(const kc_def *d, kc_error *err)
+/* The crawl's checks with d's segments already initialised (init_segments). */
+static int check_crawl(const kc_def *d, const kc_segment *seg, kc_error *err)
 {
-    kc_segment seg[KC_MAX_SEGMENTS];
-    for (int i = 0; i < d->n_segments; i++) {
-        const char *bad;
-        if (kc_segment_init(&seg[i], &d->segments[i].p, 0, &bad))
-            return kc_def_check_segments(d, err);
-    }
     double plate[KC_MAX_SEGMENTS + 1], segm[KC_MAX_SEGMENTS], total;
     int st = kc_def_masses(d, seg, plate, segm, &total, err);
     if (st)
@@ -237,12 +238,20 @@ int kc_def_check_crawl(const kc_def *d, kc_error *err)
     return KC_OK;
 }
 
+int kc_def_check_crawl(const kc_def *d, kc_error *err)
+{
+    kc_segment seg[KC_MAX_SEGMENTS];
+    int st = init_segments(d, seg, err);
+    return st ? st : check_crawl(d, seg, err);
+}
+
 int kc_def_check(const kc_def *d, kc_error *err)
 {
+    kc_segment seg[KC_MAX_SEGMENTS];
     int st = check_rows(d, err);
     if (!st)
-        st = kc_def_check_segments(d, err);
+        st = init_segments(d, seg, err);
     if (!st)
-        st = kc_def_check_crawl(d, err);
+        st = check_crawl(d, seg, err);
     return st;
 }
