@@ -80,23 +80,27 @@ static int check_rows(const kc_def *d, kc_error *err)
             continue; /* the list's own row reports it */
         for (int i = 0; i < m; i++) {
             double v = kc_schema_get_num(e, base_of(d, e, i));
-            row_key(e, i, key, sizeof key);
-            kc_schema_range_text(e, range, sizeof range);
+            const char *what = NULL; /* the problem, if any (the texts only then) */
             if (e->type == KC_TYPE_STRING) {
                 int k = 0;
                 while (e->choices && e->choices[k])
                     k++;
                 if (!(v >= 0 && v < k))
-                    return kc_error_set(err, KC_ESCENE, key, range, "%.15g is not a choice", v);
+                    what = "%.15g is not a choice";
             } else if (e->type == KC_TYPE_LIST) {
                 if (!kc_schema_in_range(e, v))
-                    return kc_error_set(err, KC_ESCENE, key, range, "%.15g entries", v);
+                    what = "%.15g entries";
             } else if (isnan(v) && e->def_kind == KC_DEF_DERIVED) {
                 continue;
             } else if (!isfinite(v)) {
-                return kc_error_set(err, KC_ESCENE, key, range, "%.15g is not a finite number", v);
+                what = "%.15g is not a finite number";
             } else if (e->range_kind == KC_RANGE_INTERVAL && !kc_schema_in_range(e, v)) {
-                return kc_error_set(err, KC_ESCENE, key, range, "%.15g is out of range", v);
+                what = "%.15g is out of range";
+            }
+            if (what) {
+                row_key(e, i, key, sizeof key);
+                kc_schema_range_text(e, range, sizeof range);
+                return kc_error_set(err, KC_ESCENE, key, range, what, v);
             }
         }
     }
