@@ -760,22 +760,25 @@ static int solve(kc_world *w, int qs, const body_start *s)
     return ok;
 }
 
-/* Quasi-static start of a step with a tip touching: the body starts with the velocity along
- * and about x that keeps the holder's touching tips where they are in the world (the holder:
- * the group whose touching tips have the largest friction bound together; its velocity, the
- * mean of what each of them needs), the other components at rest. With the body at rest
- * instead, every step re-accelerates the scaled inertia to the kinematic speed, a drag of
- * KC_WORLD_QS_INERTIA m v / dt: in a jump (tips at 0.4 m/s) 0.03 N on the prototype, a fifth
- * of an anchor's grip, which let the anchors slip when they touched down or lifted off and
- * made the gait depend on drive.snap_time (19.01 mm at 0.05 s, 18.51 mm at 0.5 s). Started
- * at the holder's velocity, the inertia costs a force only where the holder's speed changes
- * or another group decides the motion. v_pred: that start (m/s along x, rad/s about x). */
 /* The tip grips: it touches with friction, and for most of the step (at its middle). */
 static int grips(const tip *t)
 {
     return t->depth > 0 && t->radial && t->depth + t->depth_end > 0 && t->mu > 0;
 }
 
+/* Quasi-static start of a step with a tip touching: the body starts with the velocity along
+ * and about x that keeps the holder's gripping tips where they are in the world (the holder:
+ * the group whose gripping tips have the largest friction bound together; its velocity, the
+ * mean of what each of them needs), the other components at rest. A tip that lifts off early
+ * in the step, or has no friction, holds nothing and does not count (started at its speed, the
+ * robot would carry on without a force: 0.18 mm in a prototype jump); with no gripping tip
+ * the step starts at rest. With the body at rest
+ * instead, every step re-accelerates the scaled inertia to the kinematic speed, a drag of
+ * KC_WORLD_QS_INERTIA m v / dt: in a jump (tips at 0.4 m/s) 0.03 N on the prototype, a fifth
+ * of an anchor's grip, which let the anchors slip when they touched down or lifted off and
+ * made the gait depend on drive.snap_time (19.01 mm at 0.05 s, 18.51 mm at 0.5 s). Started
+ * at the holder's velocity, the inertia costs a force only where the holder's speed changes
+ * or another group decides the motion. v_pred: that start (m/s along x, rad/s about x). */
 static void qs_start(kc_world *w, double v_pred[2])
 {
     const kc_world_def *d = &w->def;
