@@ -62,9 +62,11 @@ check "a plain sweep does not initialise MPI" is "$(ls -A "$T/tmp")" ""
 OMP_NUM_THREADS=2 run serial sweep "$PROTO" "${G[@]}" "${RIGID[@]}" --csv "$T/omp2.csv"
 check "2 threads exits 0" is "$rc" 0
 check "2 threads: the serial CSV" same "$T/serial.csv" "$T/omp2.csv"
-run serial sweep "$PROTO" "${ODE[@]}" --csv "$T/ode_serial.csv"
+OMP_NUM_THREADS=1 run serial sweep "$PROTO" "${ODE[@]}" --csv "$T/ode_serial.csv"
 check "ode sweep exits 0" is "$rc" 0
 check "ode sweep: 3 ok points" is "$(count "$T/ode_serial.csv" ',ok,')" 3
+OMP_NUM_THREADS=2 run serial sweep "$PROTO" "${ODE[@]}" --csv "$T/ode_omp2.csv"
+check "ode sweep, 2 threads: the serial CSV" same "$T/ode_serial.csv" "$T/ode_omp2.csv"
 
 # ---- mpirun
 if ! command -v mpirun >/dev/null; then

@@ -720,7 +720,7 @@ static int cmd_sweep(int argc, char **argv)
         rc = commit_outputs();
     if (!rc && a.json) {
         print_json(kc_sweep_json(sc.file, engine, g, a.n_grids, rows, n, secs), a.scene, &sc.def,
-                   strcmp(engine, "analytic") ? 1 : omp_get_max_threads());
+                   omp_get_max_threads());
     } else if (!rc && !a.csv)
         printf("kresling-crawl sweep: %s, engine %s, %ld points (%ld failed) in %.3f s\n", sc.file,
                engine, n, failed, secs);

@@ -302,7 +302,7 @@ int kcrawl_sweep(const kcrawl_scene *s, const char *const *grids, int n_grids,
     if (st)
         fail(err, st, msg);
     else if (!(res = result_of(kc_sweep_json(s->sc.file, engine, g, n_grids, rows, n, secs), s,
-                                   "sweep", strcmp(engine, "analytic") ? 1 : omp_get_max_threads())) ||
+                                   "sweep", omp_get_max_threads())) ||
              table_names(res, nc, g, n_grids, n_seg, 1) ||
              !(res->data = malloc((size_t)n * (size_t)nc * sizeof *res->data)) ||
              !(res->errors = malloc((size_t)n * sizeof *res->errors))) {

@@ -235,8 +235,10 @@ static int sweep_part(const char *scene, const char *text, const char *const *se
         return st;
     long total = kc_sweep_points(g, n_grids), done = 0;
     long np = first < total && stride >= 1 ? (total - first + stride - 1) / stride : 0;
-    int parallel = strcmp(engine, "ode") != 0; /* ODE: one thread */
-#pragma omp parallel if (parallel)
+    /* both engines on every thread: each point's ODE world has its own threading object and
+     * thread data (sim/engine/world.c), and the CSV does not depend on the thread count
+     * (tests/test_sweep.sh) */
+#pragma omp parallel
     {
         /* per thread: what a point leaves for the next one of the same design */
         kc_engine *cache = kc_engine_create();
