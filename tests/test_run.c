@@ -436,6 +436,29 @@ static void test_ode_elastic_ideal(void)
     kc_run_free(&rb);
 }
 
+/* A scene whose only anchor group sits on segment 1 with one tip: the group's id in the world
+ * is its first tip's index, not the segment's (the segment's, 1, was out of range for a
+ * world of one tip and failed the run). The gait stays within the kinematic bound. Inclines
+ * on the axis support: where the anchors cannot hold the weight along the pipe the robot
+ * slides, and the run says so (the level prototype: no such warning). */
+static void test_one_anchor_and_incline(void)
+{
+    kc_scene sc;
+    char err[1024];
+    kc_run_result r;
+    const char *s1[] = {"drive.cycles=2"};
+    CHECK(kc_scene_load(&sc, KC_SRC("tests/scenes/one_anchor.cfg"), s1, 1, err, sizeof err) == KC_OK);
+    CHECK(kc_scene_run(&sc, NULL, NULL, NULL, &r, err, sizeof err) == KC_OK && r.ode);
+    CHECK(isfinite(r.gait_mean));
+    kc_run_free(&r);
+    const char *level[] = {"drive.cycles=2"}, *up[] = {"drive.cycles=2", "pipe.incline=30"};
+    CHECK(run(level, 1, NULL, &r) == KC_OK && !has_warning(&r, "could not hold the load"));
+    kc_run_free(&r);
+    CHECK(run(up, 2, NULL, &r) == KC_OK && has_warning(&r, "could not hold the load"));
+    CHECK(r.gait_mean < 0); /* the weight wins: it slides back */
+    kc_run_free(&r);
+}
+
 /* Recoil (issue 12): rigid anchors, free paths, plates 30, 10, 30 g, massless segments, no
  * gravity: in the phase II jump nothing holds, the centre of mass stays put, and the ends
  * move by -(10 / 70) (l_I(d) - l_I(c)): the budget's phase II head advance (both engines). */
@@ -538,6 +561,7 @@ static const check_case cases[] = {
     CHECK_CASE(test_ode_elastic_ideal),
     CHECK_CASE(test_ode_matches_ideal),
     CHECK_CASE(test_errors),
+    CHECK_CASE(test_one_anchor_and_incline),
     CHECK_CASE(test_recoil_analytic),
     CHECK_CASE(test_recoil_ode),
     CHECK_CASE(test_momentum),

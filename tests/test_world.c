@@ -260,6 +260,43 @@ static void test_light_grip_fast(void)
     kc_world_destroy(w);
 }
 
+/* Two groups pull apart on a light grip: the stronger one (tip 2, a higher index than the
+ * weaker group of tips 0 and 1) holds and the robot follows it; the steps start at the
+ * holder's speed, so the scaled inertia asks nothing of it. Started at the weaker group's
+ * speed (or at rest), the restart force (2 v here: 0.04 N) exceeds the stronger grip
+ * (0.015 N) and the holder slips. A group id out of range fails the next step. */
+static void test_holder_group(void)
+{
+    const double v = 400.0; /* mm/s */
+    kc_world_def d = base_def(3);
+    kc_world *w = make(&d);
+    kc_world_set_tip_group(w, 0, 0);
+    kc_world_set_tip_group(w, 1, 0);
+    kc_world_set_tip_group(w, 2, 2);
+    kc_tip_state a = {0}, c = {0};
+    double drift = 0.0;
+    for (int i = 0; i < 20; i++) {
+        double t = i * DT;
+        tip_polar(w, 0, -5.0 + v * t, R_PIPE + 0.005, 0.0, v, 0.0); /* grip 2.5e-3 N each */
+        tip_polar(w, 1, -5.0 + v * t, R_PIPE + 0.005, PI, v, 0.0);
+        tip_polar(w, 2, 5.0 - v * t, R_PIPE + 0.03, 0.5 * PI, -v, 0.0); /* grip 0.015 N */
+        CHECK(kc_world_step(w) == KC_OK);
+        kc_world_tip_state(w, 0, &a);
+        kc_world_tip_state(w, 2, &c);
+        drift = fmax(drift, fabs(c.pos_world[0] - 5.0));
+    }
+    printf("holder group: strong tip drift %.3e mm, weak tips slide at %.6g mm/s (2 v = %g)\n",
+           drift, a.slip_axial, 2 * v);
+    CHECK(drift < 1e-6);
+    CHECK_NEAR(a.slip_axial, 2 * v, 1e-3);
+    kc_world_set_tip_group(w, 1, 3); /* 3 tips: groups 0..2 */
+    CHECK(kc_world_step(w) == KC_EDOM);
+    kc_world_set_tip_group(w, 3, 0);
+    CHECK(kc_world_step(w) == KC_EDOM);
+    CHECK(kc_world_step(w) == KC_OK);
+    kc_world_destroy(w);
+}
+
 /* A tip lifting off early in a step does not carry the robot through that step: the robot
  * moves with the tip while it grips and stays put once it has left (nothing else acts). */
 static void test_lift_off(void)
@@ -965,6 +1002,7 @@ static const check_case cases[] = {
     CHECK_CASE(test_tug_of_war),
     CHECK_CASE(test_light_grip_fast),
     CHECK_CASE(test_lift_off),
+    CHECK_CASE(test_holder_group),
     CHECK_CASE(test_no_contact),
     CHECK_CASE(test_incline_holds),
     CHECK_CASE(test_incline_slides),

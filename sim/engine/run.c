@@ -408,13 +408,21 @@ static int engine_start(const setup *s, int ode, const kc_shape *sh, engine *e)
                       .n_tips = n_tips};
     int st;
     e->w = kc_world_create(&d, &st);
-    /* groups: an anchor group moves with its segment, a rim with its plate (qs_start) */
-    for (int t = 0; e->w && t < sh->n_tips; t++)
-        kc_world_set_tip_group(e->w, t, sh->group[t]);
+    /* groups (qs_start): an anchor group moves with its segment, a rim with its plate; a
+     * group's id is the world index of its first point (unique, below n_tips) */
+    for (int t = 0; e->w && t < sh->n_tips; t++) {
+        int first = t;
+        while (first > 0 && sh->group[first - 1] == sh->group[t])
+            first--;
+        kc_world_set_tip_group(e->w, t, first);
+    }
     for (int j = 0; e->w && j < e->n_rim; j++) {
         kc_world_set_tip_surface(e->w, sh->n_tips + j, s->rim_mu[sh->rim_plate[j]], RIM_WALL_K,
                                  sc->foam_damping);
-        kc_world_set_tip_group(e->w, sh->n_tips + j, sh->n_tips + sh->rim_plate[j]);
+        int first = j;
+        while (first > 0 && sh->rim_plate[first - 1] == sh->rim_plate[j])
+            first--;
+        kc_world_set_tip_group(e->w, sh->n_tips + j, sh->n_tips + first);
     }
     return e->w ? KC_OK : st;
 }
@@ -630,6 +638,7 @@ typedef struct lane {
     int reused;           /* the kinematics came from the cache */
     int phases_seen;      /* bit p: a step of phase p (I..IV) was taken */
     double cap_time, cap_sum; /* s, N s: time some group held, its friction capacity mu N */
+    long escapes;         /* ode: quasi-static steps redone with the real inertia (world.h) */
     double rel_min[KC_CHAIN_MAX], rel_max[KC_CHAIN_MAX]; /* mm, x_head - x_tip per group */
     int last_holder;      /* the last group that held (-1: none yet) */
     long holder_changes;  /* changes from one holding group to another */
@@ -942,6 +951,11 @@ static int run_lane(const setup *s, int ode, const kc_observer *obs, int n_obs,
                 cyc[ln->c] = cyc[ln->c - 1];
         }
     }
+    if (ln->e.w) {
+        kc_world_stats ws;
+        kc_world_get_stats(ln->e.w, &ws);
+        ln->escapes = ws.escape_redos;
+    }
     kc_world_destroy(ln->e.w);
     if (cache && !st && kc_drive_get_stats(&ln->drv).from_start && kc_drive_replaying(&ln->drv)) {
         if (cache->drive_valid[ode])
@@ -1004,8 +1018,14 @@ static void trust_checks(const setup *s, const lane *ln, kc_run_result *r)
         warn(r, "robot.support = \"free\" is experimental: the robot is one rigid body (the "
                 "origami's bending is not modelled), so its weight rests on the pipe wherever "
                 "the anchors do not hold it and the per-cycle gaits scatter (prototype: sd "
-                "1.8 mm over 10 cycles; README \"Known limitations\"; allowed: robot.support "
+                "6.1 mm over 10 cycles; README \"Known limitations\"; allowed: robot.support "
                 "= \"axis\")");
+    else if (r->ode && sc->dynamics == KC_DYNAMICS_QUASI_STATIC && ln[1].escapes > 0)
+        warn(r, "the anchors could not hold the load in %ld time steps: there the robot slid "
+                "as a body of its mass on the axis support, which carries its weight without "
+                "friction (no rim touches the pipe), so the slide is the anchors' alone "
+                "(README \"Known limitations\"; allowed: a load the anchors hold, e.g. "
+                "pipe.incline = 0)", ln[1].escapes);
     if (!r->ode || sc->dynamics != KC_DYNAMICS_QUASI_STATIC)
         return;
     /* quasi-static: where the holding group changes, a step restarts the robot from rest, at a

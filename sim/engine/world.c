@@ -116,6 +116,8 @@ struct kc_world {
     double slip;               /* friction slip of this step's contacts, m/s per N */
     int qs_now;                /* the scaled inertia is in use (this pass) */
     double *hold;              /* N, n_tips: per group, the touching tips' friction bounds */
+    int escaped;               /* the last step was redone with the real inertia (step) */
+    double v_escaped[3], om_escaped[3]; /* m/s, rad/s: the body's velocity after it */
     kc_world_stats stats;
     tip tips[];
 };
@@ -848,7 +850,7 @@ int kc_world_step(kc_world *w)
     }
     body_start s0;
     body_save(w, &s0);
-    int qs = d->quasi_static && touching > 0, ok = solve(w, qs, &s0);
+    int qs = d->quasi_static && touching > 0, ok = solve(w, qs, &s0), escaped = 0;
     if (ok && qs) {
         /* the contacts cannot hold the load (e.g. gravity on an incline): quasi-static
          * equilibrium is lost and the scaled inertia would let the robot fly off; redo the
@@ -861,7 +863,6 @@ int kc_world_step(kc_world *w)
         double dev = d->axis_joint ? (fabs(dv[0]) + fabs(dom[0]) * d->pipe_radius * MM) / MM
                                    : (norm3(dv) + norm3(dom) * reach) / MM;
         if (dev > 2.0 * vkin + QS_ESCAPE_SPEED) {
-            body_restore(w, &s0);
             w->stats.escape_redos++;
             for (int k = 0; k < d->n_tips; k++) { /* the cone's predictions, not the lost passes' */
                 tip *t = &w->tips[k];
@@ -869,11 +870,23 @@ int kc_world_step(kc_world *w)
                 t->bound = t->bound0;
                 t->slide = t->slide0;
             }
-            memset(s0.v, 0, sizeof s0.v); /* from rest: the holder's start did not hold */
-            memset(s0.om, 0, sizeof s0.om);
+            /* the robot slides as a body of its mass: from rest where the contacts held the
+             * step before, else with the momentum the last escaped step left it (restarted
+             * from rest every step, a slide moved a dt^2 per step and vanished as dt -> 0:
+             * on a 90 deg incline the robot hung in place at fine steps) */
+            for (int i = 0; i < 3; i++) {
+                s0.v[i] = w->escaped ? w->v_escaped[i] : 0.0;
+                s0.om[i] = w->escaped ? w->om_escaped[i] : 0.0;
+            }
             body_restore(w, &s0);
             ok = solve(w, 0, &s0);
+            escaped = 1;
         }
+    }
+    w->escaped = escaped;
+    for (int i = 0; escaped && i < 3; i++) {
+        w->v_escaped[i] = dBodyGetLinearVel(w->body)[i];
+        w->om_escaped[i] = dBodyGetAngularVel(w->body)[i];
     }
     memset(w->force, 0, sizeof w->force);
     memset(w->torque, 0, sizeof w->torque);
