@@ -61,6 +61,16 @@ static int check_pass_, check_fail_;
 
 #define CHECK_REL(a, b, rtol) CHECK_NEAR(a, b, (rtol) * fmax(fabs(a), fabs(b)))
 
+/* dir/name in one of 16 rotating buffers (a case may hold several paths at once). */
+static inline const char *check_file_in(const char *dir, const char *name)
+{
+    static char p[16][1024];
+    static int k;
+    k = (k + 1) % 16;
+    snprintf(p[k], sizeof p[k], "%s/%s", dir, name);
+    return p[k];
+}
+
 static inline int check_report(void)
 {
     printf("%d passed, %d failed\n", check_pass_, check_fail_);

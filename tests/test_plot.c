@@ -17,14 +17,9 @@
 
 static char dir[512];
 
-/* dir/name (each call gets its own buffer, up to 16) */
 static const char *path_in(const char *name)
 {
-    static char p[16][1024];
-    static int k;
-    k = (k + 1) % 16;
-    snprintf(p[k], sizeof p[k], "%s/%s", dir, name);
-    return p[k];
+    return check_file_in(dir, name);
 }
 
 static long file_size(const char *p)

@@ -78,6 +78,19 @@ static int run(kc_snap *s, double dt, double rate, double t_max)
     return st;
 }
 
+/* The options of these tests: a kick of 0.3 mm off the fold (with l_t held the state leaves
+ * a fold within a few tenths of a second), and settle_mm when > 0; DAMP5, five times the
+ * default damping (the landings settle sooner). */
+static kc_snap_opts test_opts(double settle_mm)
+{
+    kc_snap_opts o = kc_snap_default_opts();
+    o.kick_mm = 0.3;
+    if (settle_mm > 0)
+        o.settle_mm = settle_mm;
+    return o;
+}
+static const double DAMP5[2] = {5.0 * KC_SNAP_DAMPING_DEFAULT, 5.0 * KC_SNAP_DAMPING_DEFAULT};
+
 /* No damping, nothing touching, l_t held: T + U is conserved over the whole stretch snap
  * (escape from the fold, landing, oscillation about it) within 1e-3 of the energy the jump
  * releases; on the compress snap, where segment I slams onto its stop, T + U + the impact
@@ -87,8 +100,7 @@ static void test_energy(void)
     proto_t p;
     proto_init(&p);
     double zero[2] = {0.0, 0.0};
-    kc_snap_opts o = kc_snap_default_opts();
-    o.kick_mm = 0.3; /* a fold with l_t held: leave it within a few tenths of a second */
+    kc_snap_opts o = test_opts(0);
     for (int dir = 0; dir < 2; dir++) {
         const kc_jump *J = dir ? &p.compress : &p.stretch;
         kc_snap s;
@@ -123,10 +135,8 @@ static void test_landing(void)
 {
     proto_t p;
     proto_init(&p);
-    kc_snap_opts o = kc_snap_default_opts();
-    o.settle_mm = 1e-8;
-    o.kick_mm = 0.3;
-    double c_damp[2] = {5.0 * KC_SNAP_DAMPING_DEFAULT, 5.0 * KC_SNAP_DAMPING_DEFAULT};
+    kc_snap_opts o = test_opts(1e-8);
+    const double *c_damp = DAMP5;
     for (int dir = 0; dir < 2; dir++) {
         const kc_jump *J = dir ? &p.compress : &p.stretch;
         kc_tracker t;
@@ -174,8 +184,7 @@ static void test_momentum(void)
     lumped(&p, m, I);
     for (int k = 0; k < 3; k++)
         M += m[k], SI += I[k];
-    kc_snap_opts o = kc_snap_default_opts();
-    o.kick_mm = 0.3;
+    kc_snap_opts o = test_opts(0);
     kc_snap s;
     CHECK(kc_snap_start(&s, &p.r, &p.c, p.stretch.before.l, NULL, NULL, p.stretch.after.l, &o) ==
           KC_OK);
@@ -245,8 +254,7 @@ static void test_convergence(void)
     double l_at[3], t_cross[3];
     for (int r = 0; r < 3; r++) {
         double H = 1e-3 / (1 << r);
-        kc_snap_opts o = kc_snap_default_opts();
-        o.kick_mm = 0.3;
+        kc_snap_opts o = test_opts(0);
         o.steps_per_period = 1.0;
         o.h_max = H;
         kc_snap s;
@@ -320,10 +328,8 @@ static void test_contact_force(void)
 {
     proto_t p;
     proto_init(&p);
-    kc_snap_opts o = kc_snap_default_opts();
-    o.settle_mm = 1e-8;
-    o.kick_mm = 0.3;
-    double c_damp[2] = {5.0 * KC_SNAP_DAMPING_DEFAULT, 5.0 * KC_SNAP_DAMPING_DEFAULT};
+    kc_snap_opts o = test_opts(1e-8);
+    const double *c_damp = DAMP5;
     double Q[2] = {0.01, 0.0};
     const kc_jump *J = &p.stretch;
     kc_snap s;
@@ -378,9 +384,7 @@ static void test_three_segments(void)
     kc_jump J = P.jumps[0];
     kc_path_free(&P);
     for (int damped = 0; damped < 2; damped++) {
-        kc_snap_opts o = kc_snap_default_opts();
-        o.kick_mm = 0.3;
-        o.settle_mm = 1e-8;
+        kc_snap_opts o = test_opts(1e-8);
         double cd[3];
         for (int i = 0; i < 3; i++)
             cd[i] = damped ? 5.0 * KC_SNAP_DAMPING_DEFAULT : 0.0;

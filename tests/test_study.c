@@ -28,11 +28,7 @@ static char scratch[64];
 
 static const char *scratch_file(const char *name)
 {
-    static char p[4][1024];
-    static int k;
-    k = (k + 1) % 4;
-    snprintf(p[k], sizeof p[k], "%s/%s", scratch, name);
-    return p[k];
+    return check_file_in(scratch, name);
 }
 
 /* The table 1 family over (lambda_I, lambda_II). */

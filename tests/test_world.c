@@ -64,6 +64,16 @@ static void tip_polar(kc_world *w, int k, double x, double rho, double phi, doub
     kc_world_set_tip(w, k, p, v);
 }
 
+/* 50 steps, then tip 0's state in s0 and tip 1's in s1 (NULL: none). */
+static void settle(kc_world *w, kc_tip_state *s0, kc_tip_state *s1)
+{
+    for (int i = 0; i < 50; i++)
+        CHECK(kc_world_step(w) == KC_OK);
+    kc_world_tip_state(w, 0, s0);
+    if (s1)
+        kc_world_tip_state(w, 1, s1);
+}
+
 static double pose_x(const kc_world *w)
 {
     double x, th;
@@ -86,19 +96,14 @@ static void test_normal_force(void)
     kc_tip_state s0, s1;
     tip_polar(w, 0, 3.0, R_PIPE + 0.2, 0.7, 0, 0);
     tip_polar(w, 1, -5.0, R_PIPE - 1.0, 2.0, 0, 0); /* inside: no contact */
-    for (int i = 0; i < 50; i++)
-        CHECK(kc_world_step(w) == KC_OK);
-    kc_world_tip_state(w, 0, &s0);
+    settle(w, &s0, NULL);
     CHECK(s0.contact == 1);
     CHECK_NEAR(s0.depth, 0.2, 1e-12);
     CHECK_REL(s0.normal, K_FOAM * 0.2, QS_TOL);
     CHECK(fabs(s0.friction_axial) < 1e-9 && fabs(s0.friction_circ) < 1e-9);
 
     tip_polar(w, 1, -5.0, R_PIPE + 0.05, 2.0, 0, 0); /* now two tips, other interference */
-    for (int i = 0; i < 50; i++)
-        CHECK(kc_world_step(w) == KC_OK);
-    kc_world_tip_state(w, 0, &s0);
-    kc_world_tip_state(w, 1, &s1);
+    settle(w, &s0, &s1);
     CHECK(s0.contact == 1 && s1.contact == 1);
     CHECK_REL(s0.normal, K_FOAM * 0.2, QS_TOL);
     CHECK_REL(s1.normal, K_FOAM * 0.05, QS_TOL);
@@ -938,10 +943,7 @@ static void test_preload(void)
     tip_polar(w, 1, -5.0, R_PIPE - 0.3, 2.0, 0, 0); /* 0.3 mm inside */
     kc_world_set_tip_preload(w, 0, 0.4);
     kc_world_set_tip_preload(w, 1, 0.5);
-    for (int i = 0; i < 50; i++)
-        CHECK(kc_world_step(w) == KC_OK);
-    kc_world_tip_state(w, 0, &s0);
-    kc_world_tip_state(w, 1, &s1);
+    settle(w, &s0, &s1);
     CHECK(s0.contact == 1 && s1.contact == 1);
     CHECK_REL(s0.normal, K_FOAM * 0.4, QS_TOL);
     CHECK_REL(s1.normal, K_FOAM * 0.2, QS_TOL);
