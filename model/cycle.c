@@ -23,6 +23,11 @@ kc_phase kc_phase_of(int direction, int jumping)
     return jumping ? KC_PHASE_IV_COMPRESS_JUMP : KC_PHASE_III_COMPRESS;
 }
 
+int kc_phase_is_jump(int phase)
+{
+    return phase == KC_PHASE_II_STRETCH_JUMP || phase == KC_PHASE_IV_COMPRESS_JUMP;
+}
+
 const char *kc_cycle_class_name(int cls)
 {
     static const char *const names[] = {

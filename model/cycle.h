@@ -71,6 +71,8 @@ extern const kc_phase_info kc_phases[KC_N_PHASES];
 /* The phase of a drive moving in direction (KC_STRETCH or KC_COMPRESS), jumping (1) or on a
  * branch (0). */
 kc_phase kc_phase_of(int direction, int jumping);
+/* 1 when phase (a kc_phase) is a jump (II or IV), else 0. */
+int kc_phase_is_jump(int phase);
 
 typedef struct {
     int present;   /* 0 when the paths do not pass through this point */

@@ -92,11 +92,6 @@ static void load(const kc_drive *v, const double *p, kc_frame *f)
     }
 }
 
-static int is_snap(const kc_frame *f)
-{
-    return f->phase == KC_PHASE_II_STRETCH_JUMP || f->phase == KC_PHASE_IV_COMPRESS_JUMP;
-}
-
 /* The robot's shape and contact mask at the frame's lengths. */
 static int finish(const kc_drive *v, kc_frame *f)
 {
@@ -252,7 +247,7 @@ static int compute(kc_drive *v, kc_frame *f, kc_drive_rec *rec)
         v->tau = 0.0;
     }
     int st = finish(v, f);
-    if (!st && is_snap(f) && v->n > 0) { /* a tip comes or goes within this snap frame */
+    if (!st && kc_phase_is_jump(f->phase) && v->n > 0) { /* a tip comes or goes within this snap frame */
         uint64_t touch;
         memcpy(&touch, &v->buf[v->n * v->stride - v->stride + F_TOUCH], sizeof touch);
         if (touch != f->touch)
@@ -323,7 +318,7 @@ int kc_drive_fine(kc_drive *v, int *n)
     kc_frame end, f;
     load(v, v->buf + v->last * v->stride, &end);
     double l0[KC_CHAIN_MAX]; /* a snap frame: the lengths at its start (the stored frame before) */
-    if (is_snap(&end))
+    if (kc_phase_is_jump(end.phase))
         memcpy(l0, v->buf + (v->last - 1) * v->stride + F_L, (size_t)v->chain_n * sizeof *l0);
     kc_tracker tr = rec->start; /* a copy: the drive's own tracker is further on */
     int st = KC_OK, m = rec->fine_n;
@@ -332,7 +327,7 @@ int kc_drive_fine(kc_drive *v, int *n)
     for (int k = 1; k <= m && !st; k++) {
         double u = end.jump_start ? 1.0 - (1.0 - (double)k / m) * (1.0 - (double)k / m)
                                   : (double)k / m; /* fraction of the step */
-        if (k < m && is_snap(&end)) { /* interior points of a snap: its straight line */
+        if (k < m && kc_phase_is_jump(end.phase)) { /* interior points of a snap: its straight line */
             memset(&f, 0, sizeof f);
             for (int i = 0; i < v->chain_n; i++)
                 f.l[i] = l0[i] + u * (end.l[i] - l0[i]);

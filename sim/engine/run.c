@@ -410,18 +410,16 @@ static int engine_start(const setup *s, int ode, const kc_shape *sh, engine *e)
     e->w = kc_world_create(&d, &st);
     /* groups (qs_start): an anchor group moves with its segment, a rim with its plate; a
      * group's id is the world index of its first point (unique, below n_tips) */
-    for (int t = 0; e->w && t < sh->n_tips; t++) {
-        int first = t;
-        while (first > 0 && sh->group[first - 1] == sh->group[t])
-            first--;
+    for (int t = 0, first = 0; e->w && t < sh->n_tips; t++) {
+        if (t > 0 && sh->group[t] != sh->group[t - 1])
+            first = t;
         kc_world_set_tip_group(e->w, t, first);
     }
-    for (int j = 0; e->w && j < e->n_rim; j++) {
+    for (int j = 0, first = 0; e->w && j < e->n_rim; j++) {
         kc_world_set_tip_surface(e->w, sh->n_tips + j, s->rim_mu[sh->rim_plate[j]], RIM_WALL_K,
                                  sc->foam_damping);
-        int first = j;
-        while (first > 0 && sh->rim_plate[first - 1] == sh->rim_plate[j])
-            first--;
+        if (j > 0 && sh->rim_plate[j] != sh->rim_plate[j - 1])
+            first = j;
         kc_world_set_tip_group(e->w, sh->n_tips + j, sh->n_tips + first);
     }
     return e->w ? KC_OK : st;
@@ -917,16 +915,14 @@ static int run_lane(const setup *s, int ode, const kc_observer *obs, int n_obs,
         kc_frame *next = prev == &ln->fr[0] ? &ln->fr[1] : &ln->fr[0];
         if ((st = kc_drive_next(&ln->drv, next)))
             break;
-        if (ode && sc->dynamics == KC_DYNAMICS_DYNAMIC &&
-            (next->phase == KC_PHASE_II_STRETCH_JUMP || next->phase == KC_PHASE_IV_COMPRESS_JUMP) &&
+        if (ode && sc->dynamics == KC_DYNAMICS_DYNAMIC && kc_phase_is_jump(next->phase) &&
             prev->phase != next->phase) {
             st = dyn_snap(ln, &prev, next, &calm);
             continue;
         }
         /* a coarse step is taken when it is calm: every touching tip sticks, nothing snaps,
          * no tip comes or goes; otherwise the step is subdivided to drive.dt */
-        int snap_event = (next->phase == KC_PHASE_II_STRETCH_JUMP ||
-                          next->phase == KC_PHASE_IV_COMPRESS_JUMP) && kc_drive_fine_count(&ln->drv) > 1;
+        int snap_event = kc_phase_is_jump(next->phase) && kc_drive_fine_count(&ln->drv) > 1;
         int whole = !next->jump_start && !snap_event &&
                     (!merge || (calm && (next->phase == 0 || next->phase == 2) &&
                                 next->touch == prev->touch &&
