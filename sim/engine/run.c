@@ -1014,7 +1014,7 @@ static void trust_checks(const setup *s, const lane *ln, kc_run_result *r)
         warn(r, "robot.support = \"free\" is experimental: the robot is one rigid body (the "
                 "origami's bending is not modelled), so its weight rests on the pipe wherever "
                 "the anchors do not hold it and the per-cycle gaits scatter (prototype: sd "
-                "6.1 mm over 10 cycles; README \"Known limitations\"; allowed: robot.support "
+                "6.6 mm over 10 cycles; README \"Known limitations\"; allowed: robot.support "
                 "= \"axis\")");
     else if (r->ode && sc->dynamics == KC_DYNAMICS_QUASI_STATIC && ln[1].escapes > 0)
         warn(r, "the anchors could not hold the load in %ld time steps: there the robot slid "
