@@ -591,17 +591,21 @@ static void test_rest(double incline_share, int quasi_static)
     printf("free body, incline %.2f of the friction angle (%s): %d contacts, sag %.4f mm, sum "
            "f_y %.12g N (weight cos a %.12g N), sum f_x %.6g N, normals %.6g N (W cos a / cos "
            "beta %.6g); moved %.3e mm, tips %.3e mm in 1 s; %ld solves, %ld steps, %ld cone "
-           "redos (%ld unconverged), %ld escape redos\n",
+           "redos (%ld unconverged), %ld escape redos, %ld settle solves\n",
            incline_share, quasi_static ? "quasi-static" : "dynamic", touching, -p1[1], fy,
            W * cos(a), fx, fn, W * cos(a) / cos(beta), moved, creep, ws.solves, ws.steps,
-           ws.cone_redos, ws.cone_unconverged, ws.escape_redos);
+           ws.cone_redos, ws.cone_unconverged, ws.escape_redos, ws.settle_solves);
     CHECK(touching == 4 && bottom);
     CHECK(ode_messages == messages);
     /* the cone's passes: bounded; a few steps (landing, the wedge settling at the edge of the
      * cone) switch between sticking and sliding and end unconverged: counted */
     /* (in quasi-static mode the body falls onto its rims with its momentum: the landing adds
      * stick-slip steps, 7 % of them on the 0.8 incline) */
-    CHECK(ws.cone_unconverged < ws.steps / 10 && ws.solves <= KC_WORLD_CONE_PASSES * 2 * ws.steps);
+    /* (quasi-static, every step is followed by the solves that bring the body to rest,
+     * settle_solves, each with its own cone passes; on the 0.8 incline, at the cone's edge,
+     * 17.5 % of all the solves end unconverged, 7 % before the settle solves) */
+    CHECK(ws.cone_unconverged < (ws.steps + ws.settle_solves) / 4 &&
+          ws.solves <= KC_WORLD_CONE_PASSES * 2 * (ws.steps + ws.settle_solves) + ws.contact_redos);
     if (incline_share < 1) {
         CHECK_REL(fy, W * cos(a), 1e-6);
         CHECK_NEAR(fx, W * sin(a), 1e-6 * W);
@@ -640,9 +644,11 @@ static void test_free_hold(kc_friction law)
     const double F = 0.5 * RING_MU * RING_MASS * 1e-3 * G / cos(asin(RING_R * sin(PI / 8) / RING_PIPE));
     double x0 = 0, fx = 0, p0[16][3], worst = 0, com = 0; /* worst: creep / law */
     kc_tip_state s;
+    kc_world_stats ws0 = {0};
     for (int i = 0; i < 2 * STEPS; i++) {
         if (i == STEPS) { /* the body has tilted onto its rims under the push (c / k = 10 ms) */
             x0 = pose_x(w);
+            kc_world_get_stats(w, &ws0);
             for (int k = 0; k < 16; k++) {
                 kc_world_tip_state(w, k, &s);
                 for (int j = 0; j < 3; j++)
@@ -652,6 +658,9 @@ static void test_free_hold(kc_friction law)
         kc_world_set_external(w, F, 0);
         CHECK(kc_world_step(w) == KC_OK);
     }
+    kc_world_stats ws1;
+    kc_world_get_stats(w, &ws1);
+    double solves_per_step = 1.0 + (double)(ws1.settle_solves - ws0.settle_solves) / STEPS;
     int touching = 0;
     for (int k = 0; k < 16; k++) {
         kc_world_tip_state(w, k, &s);
@@ -659,9 +668,10 @@ static void test_free_hold(kc_friction law)
             continue;
         touching++;
         fx += s.friction_axial;
-        /* the creep law per contact: |displacement| = slip x |friction| x time */
+        /* the creep law per contact: |displacement| = slip x |friction| x time, per solve
+         * that moves the body: the step's and the ones that bring it to rest (settle) */
         double law_mm = KC_WORLD_FRICTION_SLIP / KC_WORLD_QS_INERTIA *
-                        hypot(s.friction_axial, s.friction_circ) * STEPS * DT;
+                        hypot(s.friction_axial, s.friction_circ) * STEPS * DT * solves_per_step;
         /* the tangential part (along the wall; the normal part is the foam's) */
         double rho = hypot(s.pos_world[1], s.pos_world[2]);
         double dx = s.pos_world[0] - p0[k][0];
@@ -671,10 +681,11 @@ static void test_free_hold(kc_friction law)
     com = pose_x(w) - x0;
     printf("free body held by its rims (%s) against %.6g N: the contacts crept at most %.4f "
            "times the creep law in 1 s (the centre of mass %.3e mm, pitching), sum f_axial "
-           "%.12g N\n",
-           law == KC_FRICTION_CONE ? "cone" : "pyramid", F, worst, com, fx);
+           "%.12g N; %.3f solves per step\n",
+           law == KC_FRICTION_CONE ? "cone" : "pyramid", F, worst, com, fx, solves_per_step);
     CHECK(touching == 4);
-    CHECK(worst <= 1.01);
+    /* (the law with the last step's forces: the cone's passes move them by about 1 %) */
+    CHECK(worst <= 1.02);
     CHECK(fabs(com) < 1e-6);
     CHECK_REL(fx, -F, 1e-6);
     kc_world_destroy(w);
@@ -992,6 +1003,83 @@ static void test_free_hold_pyramid(void)
     test_free_hold(KC_FRICTION_PYRAMID);
 }
 
+/* 10b. The free body tipping over: four soft tips (an elastic anchor ring, 0.05 N/mm) 30 mm
+ * behind the centre of mass touch the pipe (1 um deep), and 30 mm ahead a plate's rim (octagon,
+ * 39.2 mm, stiff) clears it by 8.3 mm. Released on the axis (quasi-static), the body sags
+ * onto the ring and tips over until the rim stops it. Quasi-static means at rest after every
+ * step: after the very first one the contact forces carry the weight (vertical sum and the
+ * moments about the centre of mass), the rim touches, nothing was redone with the real
+ * inertia (the sag is no escape), and nothing moves after it. */
+static void test_free_tip_over(void)
+{
+    kc_world_def d = base_def(12);
+    d.axis_joint = 0;
+    d.pipe_radius = RING_PIPE;
+    d.mass = RING_MASS;
+    d.inertia_axial = 0.5 * RING_MASS * RING_R * RING_R;
+    d.inertia_tilt = RING_MASS * (RING_R * RING_R / 4 + RING_X * RING_X);
+    d.gravity[1] = -G;
+    kc_world *w = make(&d);
+    for (int k = 0; k < 4; k++) {
+        kc_world_set_tip_surface(w, k, RING_MU, 0.05, 0.0);
+        tip_polar(w, k, -RING_X, RING_PIPE + 1e-3, (k + 0.5) * PI / 2, 0, 0);
+    }
+    for (int k = 4; k < 12; k++) {
+        kc_world_set_tip_surface(w, k, RING_MU, 10.0, 0.0);
+        tip_polar(w, k, RING_X, RING_R, ring_phi(k), 0, 0);
+    }
+    const double W = RING_MASS * 1e-3 * G;
+    double p0[4] = {0}, p1[4];
+    for (int i = 0; i < 101; i++) {
+        CHECK(kc_world_step(w) == KC_OK);
+        if (i > 0 && i != 100)
+            continue;
+        kc_body_state b;
+        kc_world_body(w, &b);
+        double fy = 0, m[3] = {0, 0, 0};
+        int rim = 0;
+        for (int k = 0; k < 12; k++) {
+            kc_tip_state s;
+            kc_world_tip_state(w, k, &s);
+            if (!s.contact)
+                continue;
+            rim += k >= 4;
+            double rho = hypot(s.pos_world[1], s.pos_world[2]);
+            double er[3] = {0, s.pos_world[1] / rho, s.pos_world[2] / rho};
+            double et[3] = {0, -s.pos_world[2] / rho, s.pos_world[1] / rho};
+            double f[3], r[3];
+            for (int j = 0; j < 3; j++) {
+                f[j] = -s.normal * er[j] + s.friction_circ * et[j] + (j == 0 ? s.friction_axial : 0);
+                r[j] = s.pos_world[j] - b.pos[j];
+            }
+            fy += f[1];
+            m[0] += r[1] * f[2] - r[2] * f[1];
+            m[1] += r[2] * f[0] - r[0] * f[2];
+            m[2] += r[0] * f[1] - r[1] * f[0];
+        }
+        if (i == 0)
+            body_pos(w, p0);
+        kc_world_stats ws;
+        kc_world_get_stats(w, &ws);
+        printf("free body tipping over, step %d: sag %.4f mm, pitch %.5f rad, %d rim points "
+               "touch, sum f_y %.12g N (weight %.12g), moments %.3e %.3e %.3e N mm; %ld escape "
+               "redos, %ld settle solves (%ld unconverged), %ld contact redos\n",
+               i + 1, -b.pos[1], asin(b.rot[3]), rim, fy, W, m[0], m[1], m[2], ws.escape_redos,
+               ws.settle_solves, ws.settle_unconverged, ws.contact_redos);
+        CHECK(rim > 0);
+        CHECK_REL(fy, W, 1e-6);
+        for (int j = 0; j < 3; j++)
+            CHECK(fabs(m[j]) < 1e-6 * W * RING_X);
+        CHECK(ws.escape_redos == 0 && ws.settle_unconverged == 0);
+    }
+    body_pos(w, p1);
+    double moved = fmax(fmax(fabs(p1[0] - p0[0]), fabs(p1[1] - p0[1])),
+                        fmax(fabs(p1[2] - p0[2]), fabs(p1[3] - p0[3]) * RING_R));
+    printf("  moved %.3e mm after the first step\n", moved);
+    CHECK(moved < 1e-6);
+    kc_world_destroy(w);
+}
+
 static const check_case cases[] = {
     CHECK_CASE(test_errors),
     CHECK_CASE(test_normal_force),
@@ -1022,6 +1110,7 @@ static const check_case cases[] = {
     CHECK_CASE(test_rest_incline_slides),
     CHECK_CASE(test_free_hold_cone),
     CHECK_CASE(test_free_hold_pyramid),
+    CHECK_CASE(test_free_tip_over),
     CHECK_CASE(test_preload),
 };
 

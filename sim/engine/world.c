@@ -59,6 +59,8 @@
 #define CONE_TOL 1e-5 /* relative; twice the quasi-static normal force's accuracy (world.h) */
 #define CONE_ABS 1e-12 /* N */
 #define ANGLE_TOL 1e-3 /* rad: a sliding tip's friction may be off its slip by this much */
+#define SPEC_TOL 1e-12 /* m: a point further into the wall at the end of a step is a contact */
+#define SETTLE_STALL 0.9 /* settle: a solve moving the body this share of the last one's way */
 
 typedef struct {
     double pos[3];       /* m, outermost point in the robot frame */
@@ -76,6 +78,9 @@ typedef struct {
                             the body where it starts: > 0, the tip still presses then */
     double preload;      /* m, the depth the contact has with the point on the wall (set_tip_preload) */
     int radial;          /* the point is off the axis (n, et defined) */
+    int spec;            /* free body: short of the wall at the start of the step but brought
+                            into it by the body's motion: a contact all the same, its spring
+                            acting from where the point reaches the wall (spec_check) */
     int group;           /* points that move together (kc_world_set_tip_group) */
     double fdir[3];      /* world unit tangent: this step's first friction direction */
     double bound;        /* N, cone: the friction rows' bound, mu times the normal force
@@ -116,6 +121,7 @@ struct kc_world {
     double slip;               /* friction slip of this step's contacts, m/s per N */
     int qs_now;                /* the scaled inertia is in use (this pass) */
     double *hold;              /* N, n_tips: per group, the touching tips' friction bounds */
+    tip *save;                 /* n_tips: the tips at the step's start (settle) */
     int escaped;               /* the last step was redone with the real inertia (step) */
     double v_escaped[3], om_escaped[3]; /* m/s, rad/s: the body's velocity after it */
     kc_world_stats stats;
@@ -282,7 +288,7 @@ kc_world *kc_world_create(const kc_world_def *d, int *status)
     int st = def_valid(d) ? KC_OK : KC_EDOM;
     kc_world *w = NULL;
     if (st == KC_OK &&
-        !(w = calloc(1, sizeof *w + (size_t)d->n_tips * (sizeof(tip) + sizeof(double)))))
+        !(w = calloc(1, sizeof *w + (size_t)d->n_tips * (2 * sizeof(tip) + sizeof(double)))))
         st = KC_ENOMEM;
     if (st == KC_OK && (st = ode_acquire()) != KC_OK) {
         free(w);
@@ -317,7 +323,8 @@ kc_world *kc_world_create(const kc_world_def *d, int *status)
     double tilt = d->inertia_tilt > 0 ? d->inertia_tilt : d->inertia_axial;
     w->inertia[0] = d->inertia_axial * g_mm2;
     w->inertia[1] = w->inertia[2] = tilt * g_mm2;
-    w->hold = (double *)(w->tips + d->n_tips); /* the block's tail (calloc above) */
+    w->save = w->tips + d->n_tips; /* the block's tail (calloc above) */
+    w->hold = (double *)(w->save + d->n_tips);
     for (int k = 0; k < d->n_tips; k++) {
         tip *t = &w->tips[k];
         t->mu = d->mu;
@@ -513,6 +520,7 @@ static void tip_place(const kc_world *w, tip *t, const dReal *x, const dReal *R)
     rotate(pe, R, q);
     t->depth_end = hypot(x[1] + pe[1], x[2] + pe[2]) - w->def.pipe_radius * MM + t->preload;
     t->radial = rho > 0;
+    t->spec = 0;
     if (t->radial) {
         t->n[0] = 0; /* -radial */
         t->n[1] = -t->pw[1] / rho;
@@ -548,13 +556,13 @@ static void tip_place(const kc_world *w, tip *t, const dReal *x, const dReal *R)
 /* If tip t touches, add its contact (robot = body 1, the static pipe = body 2). */
 static void tip_contact(kc_world *w, tip *t)
 {
-    if (!(t->depth > 0) || !t->radial)
+    if (!(t->depth > 0 || t->spec) || !t->radial)
         return;
     dContact c;
     memset(&c, 0, sizeof c);
     memcpy(c.geom.pos, t->pw, sizeof t->pw);
     memcpy(c.geom.normal, t->n, sizeof t->n); /* moving the robot along it separates */
-    c.geom.depth = t->depth;
+    c.geom.depth = fmax(t->depth, 0.0); /* ODE clamps a negative depth to 0: see motionN */
     int cone = w->def.friction == KC_FRICTION_CONE;
     /* pyramid: ODE's proportional bounds (Approx1); cone: absolute bounds (see cone_check) */
     c.surface.mode = (cone ? 0 : dContactApprox1) | dContactMu2 | dContactFDir1 | dContactSlip1 |
@@ -571,8 +579,12 @@ static void tip_contact(kc_world *w, tip *t)
     c.surface.motion1 = MOTION_SIGN * dot3(t->vel_world, t->fdir);
     c.surface.motion2 = MOTION_SIGN * dot3(t->vel_world, t2);
     /* the same along the normal: the foam is compressed at the tip's outward radial speed u,
-     * so the normal force is k (depth + dt u) + c u (implicit spring-damper) */
-    c.surface.motionN = MOTION_SIGN * dot3(t->vel_world, t->n);
+     * so the normal force is k (depth + dt u) + c u (implicit spring-damper); a point short
+     * of the wall (spec) gets its negative depth here, where ODE's push-out velocity
+     * ERP / dt depth + motionN does not clamp it: its spring acts from where it reaches the
+     * wall within the step */
+    c.surface.motionN = MOTION_SIGN * dot3(t->vel_world, t->n) +
+                        fmin(t->depth, 0.0) * t->soft_erp / w->def.dt;
     dJointID j = dJointCreateContact(w->world, w->contacts, &c);
     dJointAttach(j, w->body, 0);
     dJointSetFeedback(j, &t->fb);
@@ -602,6 +614,7 @@ static void tip_result(kc_world *w, tip *t, const dReal *v, const dReal *om, con
             for (int i = 0; i < 3; i++)
                 t->force_t[i] = f[i] - fn * t->n[i];
             t->st.normal = fn;
+            t->st.contact = t->depth > 0 || fn > 0; /* a spec point that stayed short: none */
             t->st.friction_axial = f[0];
             t->st.friction_circ = dot3(f, t->et);
         }
@@ -736,18 +749,43 @@ static int cone_check(kc_world *w)
     return n;
 }
 
+/* Free body: the points that were short of the wall at the start of the step but are in it at
+ * its end (the body's pose after the solve; SPEC_TOL) become contacts (spec) for the next
+ * solve of the step. Returns how many. */
+static int spec_check(kc_world *w)
+{
+    if (w->def.axis_joint)
+        return 0;
+    const dReal *x = dBodyGetPosition(w->body), *R = dBodyGetRotation(w->body);
+    int n = 0;
+    for (int k = 0; k < w->def.n_tips; k++) {
+        tip *t = &w->tips[k];
+        if (t->spec || !t->radial || t->depth > 0)
+            continue;
+        double q[3], p[3];
+        for (int i = 0; i < 3; i++)
+            q[i] = t->pos[i] + w->def.dt * t->vel[i];
+        rotate(p, R, q);
+        if (hypot(x[1] + p[1], x[2] + p[2]) - w->def.pipe_radius * MM + t->preload > SPEC_TOL) {
+            t->spec = 1;
+            n++;
+        }
+    }
+    return n;
+}
+
 /* Solve the step from s: ODE's step, once more with more regularisation after an ODE message
  * (the Dantzig solver met a degenerate problem and took a best guess: once in about 200
- * prototype cycles, and a rare step then slipped by a millimetre), and for the cone again
- * with realigned friction directions until every tip is inside its cone. Returns ODE's 1/0. */
+ * prototype cycles, and a rare step then slipped by a millimetre), again with the points the
+ * free body's motion brought into the wall (spec_check, at most KC_WORLD_SPEC_PASSES times),
+ * and for the cone again with realigned friction directions until every tip is inside its
+ * cone. Returns ODE's 1/0. */
 static int solve(kc_world *w, int qs, const body_start *s)
 {
-    int ok = 0;
-    for (int pass = 0; pass < KC_WORLD_CONE_PASSES; pass++) {
-        if (pass > 0) {
+    int ok = 0, cone_left = KC_WORLD_CONE_PASSES, spec_left = KC_WORLD_SPEC_PASSES;
+    for (int pass = 0;; pass++) {
+        if (pass > 0)
             body_restore(w, s);
-            w->stats.cone_redos++;
-        }
         long msg0 = ode_messages;
         ok = attempt(w, qs, 1.0);
         if (ok && ode_messages > msg0) {
@@ -755,11 +793,55 @@ static int solve(kc_world *w, int qs, const body_start *s)
             w->stats.lcp_retries++;
             ok = attempt(w, qs, RETRY_BOOST);
         }
-        if (!ok || w->def.friction != KC_FRICTION_CONE || !cone_check(w))
+        if (!ok)
             return ok;
+        if (spec_left > 0 && spec_check(w)) {
+            spec_left--;
+            w->stats.contact_redos++;
+            continue;
+        }
+        if (w->def.friction != KC_FRICTION_CONE || !cone_check(w))
+            return ok;
+        if (--cone_left <= 0) {
+            w->stats.cone_unconverged++;
+            return ok;
+        }
+        w->stats.cone_redos++;
     }
-    w->stats.cone_unconverged++;
-    return ok;
+}
+
+/* Quasi-static equilibrium lost: the robot moved along or about the pipe's axis (the two
+ * motions no wall resists) faster than twice the fastest tip's speed vkin (mm/s; no tip can
+ * ask for more) plus QS_ESCAPE_SPEED. On the axis joint: its axial speed plus the wall's
+ * speed about x, against the holder's start v_pred (m/s, rad/s). The free body, whose sag and
+ * tilt the walls' springs stop (a pitch about a contact moves the centre of mass along the
+ * axis, and the tips beside a sagging body slide round the wall): the mean slip of its
+ * touching tips on the wall, along and round (where a pitch and a sag cancel out, and a slide
+ * of the whole robot does not). */
+static int lost(const kc_world *w, const double v_pred[2], double vkin)
+{
+    const dReal *v = dBodyGetLinearVel(w->body), *om = dBodyGetAngularVel(w->body);
+    double dev = 0.0;
+    if (w->def.axis_joint)
+        dev = (fabs(v[0] - v_pred[0]) + fabs(om[0] - v_pred[1]) * w->def.pipe_radius * MM) / MM;
+    else {
+        double sa = 0.0, sc = 0.0;
+        int n = 0;
+        for (int k = 0; k < w->def.n_tips; k++) {
+            const tip *t = &w->tips[k];
+            double vp[3];
+            if (!(t->depth > 0 && t->radial))
+                continue;
+            cross3(vp, om, t->lever);
+            for (int i = 0; i < 3; i++)
+                vp[i] += v[i] + t->vel_world[i];
+            sa += vp[0];
+            sc += dot3(vp, t->et);
+            n++;
+        }
+        dev = n ? (fabs(sa) + fabs(sc)) / (n * MM) : 0.0;
+    }
+    return dev > 2.0 * vkin + QS_ESCAPE_SPEED;
 }
 
 /* The tip grips: it touches with friction, and for most of the step (at its middle). */
@@ -811,6 +893,111 @@ static void qs_start(kc_world *w, double v_pred[2])
     dBodySetAngularVel(w->body, v_pred[1], 0, 0);
 }
 
+/* Angular velocity (world frame, rad/s) that turns q0 into q1 in dt (ODE quaternions, w first). */
+static void omega_between(const dReal *q0, const dReal *q1, double dt, double om[3])
+{
+    /* dq = q1 conj(q0) */
+    double a = q1[0], b[3] = {q1[1], q1[2], q1[3]}, c = q0[0], e[3] = {-q0[1], -q0[2], -q0[3]};
+    double bxe[3];
+    cross3(bxe, b, e);
+    double dw = a * c - dot3(b, e), dv[3];
+    for (int i = 0; i < 3; i++)
+        dv[i] = a * e[i] + c * b[i] + bxe[i];
+    if (dw < 0) { /* the shorter way round */
+        dw = -dw;
+        for (int i = 0; i < 3; i++)
+            dv[i] = -dv[i];
+    }
+    double sn = norm3(dv), ang = 2.0 * atan2(sn, dw);
+    for (int i = 0; i < 3; i++)
+        om[i] = sn > 0 ? dv[i] / sn * ang / dt : 0.0;
+}
+
+/* Free body, quasi-static: after the step's solve, bring the body to rest on its contacts with
+ * the shape held at the step's end (every tip at pos + dt vel on the robot, not moving): solve
+ * again from rest, the tips placed where the body now is, until a solve moves no point within
+ * reach by more than KC_WORLD_SETTLE_TOL (at most KC_WORLD_SETTLE_MAX solves). Each solve's
+ * scaled inertia resists the motion like a spring of KC_WORLD_QS_INERTIA m / dt^2 (0.07 N/mm
+ * for 70 g at 1 ms), as stiff as the elastic anchors' radial spring: one solve leaves the
+ * body short of its rest by about the share that spring has of the two (without the settle
+ * solves the lag made a fifth of the prototype's steps look like escapes and redid them with
+ * the real inertia). The settled forces are the last solve's; the step's motion, reported as
+ * its body velocity, the whole way from its start (s0). Returns 0 if the settling stalled
+ * (lost: back at s0's tips, for the caller's real-inertia redo), else 1. */
+static int settle(kc_world *w, const body_start *s0, double reach)
+{
+    static const double rest[2] = {0.0, 0.0};
+    const dReal *x0 = s0->x, *q0 = s0->q;
+    kc_world_def *d = &w->def;
+    int n = d->n_tips;
+    tip *save = w->save;
+    memcpy(save, w->tips, (size_t)n * sizeof *save);
+    for (int k = 0; k < n; k++)
+        for (int i = 0; i < 3; i++) {
+            w->tips[k].pos[i] += d->dt * w->tips[k].vel[i];
+            w->tips[k].vel[i] = 0.0;
+        }
+    int it, slow = 0;
+    double last = INFINITY, dt = d->dt;
+    /* the shape is held: a solve's length decides only how its inertia and dampers resist
+     * the settling; below QS_DT_REF the scaled inertia is at its floor and stiff (28 N/mm
+     * at 2e-6 s: the prototype's contact events), the solves crawl to rest, and ODE's
+     * factorisation met a zero pivot and aborted the process (drive.dt = 1e-4 s) */
+    kc_world_set_dt(w, fmax(dt, QS_DT_REF));
+    for (it = 0; it < KC_WORLD_SETTLE_MAX; it++) {
+        dReal x[3], R[12];
+        dJointGroupEmpty(w->contacts);
+        dBodySetLinearVel(w->body, 0, 0, 0);
+        dBodySetAngularVel(w->body, 0, 0, 0);
+        tip_pose(w, x, R);
+        int touching = 0;
+        for (int k = 0; k < n; k++) {
+            tip_place(w, &w->tips[k], x, R);
+            touching += w->tips[k].depth > 0 && w->tips[k].radial;
+        }
+        if (!touching)
+            break;
+        body_start s;
+        body_save(w, &s);
+        w->stats.settle_solves++;
+        if (!solve(w, 1, &s))
+            break;
+        const dReal *v = dBodyGetLinearVel(w->body), *om = dBodyGetAngularVel(w->body);
+        double moved = (norm3(v) + norm3(om) * reach) * d->dt;
+        if (moved < KC_WORLD_SETTLE_TOL * MM)
+            break;
+        /* a body that slides on at the same pace solve after solve is not settling: the
+         * contacts do not hold it (back to the step's start, for the real inertia) */
+        slow = moved > SETTLE_STALL * last && lost(w, rest, 0.0) ? slow + 1 : 0;
+        if (slow >= 3) {
+            kc_world_set_dt(w, dt);
+            memcpy(w->tips, save, (size_t)n * sizeof *save);
+            return 0;
+        }
+        last = moved;
+    }
+    kc_world_set_dt(w, dt);
+    if (it == KC_WORLD_SETTLE_MAX)
+        w->stats.settle_unconverged++;
+    /* the tips on the robot and their motion over the step as at its start (the step's
+     * slip, from its start); the settled state's contact frames, depths, forces and friction
+     * predictions */
+    for (int k = 0; k < n; k++) {
+        tip *t = &w->tips[k], *o = &save[k];
+        memcpy(t->pos, o->pos, sizeof t->pos);
+        memcpy(t->vel, o->vel, sizeof t->vel);
+        memcpy(t->lever, o->lever, sizeof t->lever);
+        memcpy(t->vel_world, o->vel_world, sizeof t->vel_world);
+    }
+    const dReal *x1 = dBodyGetPosition(w->body), *q1 = dBodyGetQuaternion(w->body);
+    double om[3];
+    omega_between(q0, q1, d->dt, om);
+    dBodySetLinearVel(w->body, (x1[0] - x0[0]) / d->dt, (x1[1] - x0[1]) / d->dt,
+                      (x1[2] - x0[2]) / d->dt);
+    dBodySetAngularVel(w->body, om[0], om[1], om[2]);
+    return 1;
+}
+
 int kc_world_step(kc_world *w)
 {
     if (!w)
@@ -853,16 +1040,12 @@ int kc_world_step(kc_world *w)
     int qs = d->quasi_static && touching > 0, ok = solve(w, qs, &s0), escaped = 0;
     if (ok && qs) {
         /* the contacts cannot hold the load (e.g. gravity on an incline): quasi-static
-         * equilibrium is lost and the scaled inertia would let the robot fly off; redo the
-         * step with the real inertia, so the robot slides as a body of its mass would. Lost:
-         * the robot moved faster than the holder's start by more than twice the fastest tip
-         * (no tip can ask for more) plus QS_ESCAPE_SPEED; its speed on the axis joint axial
-         * plus the wall's speed about x, free the fastest a point within reach can move. */
-        const dReal *v = dBodyGetLinearVel(w->body), *om = dBodyGetAngularVel(w->body);
-        double dv[3] = {v[0] - v_pred[0], v[1], v[2]}, dom[3] = {om[0] - v_pred[1], om[1], om[2]};
-        double dev = d->axis_joint ? (fabs(dv[0]) + fabs(dom[0]) * d->pipe_radius * MM) / MM
-                                   : (norm3(dv) + norm3(dom) * reach) / MM;
-        if (dev > 2.0 * vkin + QS_ESCAPE_SPEED) {
+         * equilibrium is lost and the scaled inertia would let the robot fly off (lost());
+         * redo the step with the real inertia, so the robot slides as a body of its mass
+         * would. The free body is first brought to rest on its contacts (settle), which may
+         * find it lost too. */
+        escaped = d->axis_joint ? lost(w, v_pred, vkin) : !settle(w, &s0, reach);
+        if (escaped) {
             w->stats.escape_redos++;
             for (int k = 0; k < d->n_tips; k++) { /* the cone's predictions, not the lost passes' */
                 tip *t = &w->tips[k];

@@ -78,13 +78,17 @@
  * scale m dv / dt) or another group decides the motion. (Started at rest, every step cost
  * scale m v / dt, an artificial drag of 0.035 N per mm/s for 70 g at dt = 2 ms unscaled: the
  * anchors slipped where they touched down or lifted off in a jump and the prototype's gait
- * depended on drive.snap_time by 2.7 %.) A free body resting under gravity is at rest
- * after the step only where its contacts carry its weight exactly (the soft normal rows
- * give v = 0 exactly at k depth = load), so starting at rest does not move it: it rests
- * on its contacts without creep beyond the friction law's; while it settles, the soft
- * contacts converge like a first-order system (time constant c / k per contact). With no
- * contact the free body falls as a body of its mass (g t^2 / 2). Dynamic (quasi_static = 0):
- * velocities are kept; inertia is the real m a.
+ * depended on drive.snap_time by 2.7 %.) The free body: after the step's solve it is
+ * brought to rest on its contacts with the shape held (KC_WORLD_SETTLE_TOL, world.c settle):
+ * the scaled inertia alone resists each solve like a spring of KC_WORLD_QS_INERTIA m / dt^2,
+ * as stiff as the elastic anchors it rests on, so one solve leaves it short of its rest; a
+ * point its motion brings into the wall becomes a contact within the step
+ * (KC_WORLD_SPEC_PASSES); and its equilibrium counts as lost (the real-inertia redo below)
+ * only where the settling stalls, a slide that goes on at the same pace solve after solve
+ * (its sag and tilt, which the walls' springs stop, are no escape however fast). At rest it
+ * does not creep beyond the friction law's (per solve). With no contact the free body falls
+ * as a body of its mass (g t^2 / 2). Dynamic (quasi_static = 0): velocities are kept;
+ * inertia is the real m a.
  *
  * ODE is initialised by the first kc_world_create and closed by the last kc_world_destroy
  * (reference counted, under a lock; a world is used by one thread at a time).
@@ -129,6 +133,18 @@
  * left as many steps unconverged on the prototype and in tests/test_world.c (contacts that
  * switch between sticking and sliding at the edge of the cone). */
 #define KC_WORLD_CONE_PASSES 3
+/* Free body, quasi-static: after a step's solve the body is brought to rest on its contacts
+ * (world.c, settle): solved again with the shape held (each solve at least 1 ms long,
+ * KC_WORLD_QS_DT_REF) until no point within reach moves by more than KC_WORLD_SETTLE_TOL
+ * (mm) in a solve, at most KC_WORLD_SETTLE_MAX solves (counted in kc_world_stats when they do
+ * not suffice). */
+#define KC_WORLD_SETTLE_TOL 1e-6
+#define KC_WORLD_SETTLE_MAX 60
+/* Free body: a point that the body's motion brings into the wall within a step becomes a
+ * contact and the step is solved again (at most this many times per solve; its spring acts
+ * from where it reaches the wall), so that a body tipping over its anchors meets the rim that
+ * stops it instead of passing through it. */
+#define KC_WORLD_SPEC_PASSES 4
 
 /* kc_friction (KC_FRICTION_CONE, KC_FRICTION_PYRAMID): sim/engine/def.h, the key pipe.friction */
 
@@ -184,6 +200,10 @@ typedef struct {
     long cone_unconverged; /* cone: solves whose last pass was still inconsistent (above) */
     long escape_redos;     /* quasi-static steps redone with the real inertia */
     long lcp_retries;      /* solves repeated after an ODE message (see step) */
+    long contact_redos;    /* free body: solves repeated with the points its motion brought
+                              into the wall (KC_WORLD_SPEC_PASSES) */
+    long settle_solves;    /* free body, quasi-static: solves that brought it to rest */
+    long settle_unconverged; /* ... steps still moving after KC_WORLD_SETTLE_MAX of them */
 } kc_world_stats;
 
 typedef struct kc_world kc_world;
