@@ -187,7 +187,10 @@ void kc_segment_stop_ranges(const kc_segment_params *p, double lmin_range[2],
     kc_segment_params q = *p;
     q.l_min = q.l_max = NAN;
     const char *bad;
-    kc_segment_init(&s, &q, 0, &bad);
+    if (kc_segment_check(&s, &q, 0, &bad) != KC_OK) { /* N, P, lambda, L0 or K out of range */
+        lmin_range[0] = lmin_range[1] = lmax_range[0] = lmax_range[1] = NAN;
+        return;
+    }
     lmin_range[0] = s.l_geo_min;
     lmin_range[1] = p->L0;
     lmax_range[0] = s.bistable ? s.l1 : p->L0;
@@ -207,8 +210,8 @@ static int fail(const char **bad, const char *field, int status)
     return status;
 }
 
-int kc_segment_init(kc_segment *s, const kc_segment_params *p, int require_bistable,
-                    const char **bad)
+int kc_segment_check(kc_segment *s, const kc_segment_params *p, int require_bistable,
+                     const char **bad)
 {
     if (bad)
         *bad = NULL;
@@ -261,10 +264,19 @@ int kc_segment_init(kc_segment *s, const kc_segment_params *p, int require_bista
         return fail(bad, "l_min", KC_EDOM);
     if (!(s->hi >= lmax_lo && s->hi <= s->l_geo_max))
         return fail(bad, "l_max", KC_EDOM);
-
-    s->n_infl = sign_changes(fn_d2E, s, s->lo, s->hi, KC_INFL_SAMPLES, s->infl, 4);
+    s->n_infl = 0;
     s->l_top = NAN;
     s->barrier = NAN;
+    return KC_OK;
+}
+
+int kc_segment_init(kc_segment *s, const kc_segment_params *p, int require_bistable,
+                    const char **bad)
+{
+    int st = kc_segment_check(s, p, require_bistable, bad);
+    if (st != KC_OK)
+        return st;
+    s->n_infl = sign_changes(fn_d2E, s, s->lo, s->hi, KC_INFL_SAMPLES, s->infl, 4);
     if (s->bistable) {
         double top[2];
         int n = sign_changes(fn_dE, s, p->L0, s->l1, KC_INFL_SAMPLES, top, 2);

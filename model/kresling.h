@@ -53,6 +53,12 @@ typedef struct {
  * for l_max (bistable) or [L0, l_geo_max] (monostable). */
 int kc_segment_init(kc_segment *s, const kc_segment_params *p, int require_bistable,
                     const char **bad);
+/* kc_segment_init without the search of the inflections and the barrier top (E'' and E'
+ * sampled at some 600 lengths: nearly all of its 0.3 M instructions): the same status and
+ * *bad, the geometry and the stops; n_infl = 0, l_top = barrier = NAN. For the checks of a
+ * definition, which need the geometry only. */
+int kc_segment_check(kc_segment *s, const kc_segment_params *p, int require_bistable,
+                     const char **bad);
 
 /* Smallest end-polygon radius R = P / (2 sin(pi / N)), relative to L0: the whole geometric
  * range l_geo_max - L0 is of order R^2 / L0, so below 1e-6 L0 the two stable states differ
@@ -64,7 +70,7 @@ int kc_segment_init(kc_segment *s, const kc_segment_params *p, int require_bista
  * smaller ones with bad = "P". */
 double kc_segment_P_min(int N, double L0);
 
-/* Allowed range of l_min and l_max for these parameters (valid N, P, lambda, L0). */
+/* Allowed range of l_min and l_max for these parameters (valid N, P, lambda, L0; else NAN). */
 void kc_segment_stop_ranges(const kc_segment_params *p, double lmin_range[2],
                             double lmax_range[2]);
 

@@ -8,6 +8,7 @@
 
 #include "model/status.h"
 #include "sim/engine/engine.h"
+#include "sim/engine/paths.h"
 #include "sim/engine/schema.h"
 #include "sim/io/runs.h"
 #include "tests/check.h"
@@ -128,6 +129,32 @@ static void test_checks(void)
     expect_key(&b, "robot.mass");
 }
 
+/* kc_paths_segments then kc_paths_trace (crawl path: the segments set up once) is
+ * kc_paths_run: the same segments, cycle, coupled paths and jumps, bit for bit. */
+static void test_paths_trace(void)
+{
+    kc_def d = proto();
+    static kc_paths a, b;
+    kc_error e;
+    CHECK(kc_paths_run(&d, 0.0, &a, &e) == KC_OK);
+    CHECK(kc_paths_segments(&d, &b, &e) == KC_OK);
+    CHECK(kc_paths_trace(&d, 0.0, &b, &e) == KC_OK);
+    CHECK(a.traced && b.traced && a.coupled && b.coupled && a.has_cycle && b.has_cycle);
+    CHECK(!memcmp(a.seg, b.seg, sizeof a.seg));
+    CHECK(a.seg[0].n_infl >= 1 && isfinite(a.seg[0].l_top)); /* fully set up */
+    CHECK(!memcmp(&a.cycle, &b.cycle, sizeof a.cycle));
+    for (int k = 0; k < 2; k++) {
+        CHECK(a.path[k].n_samples == b.path[k].n_samples && a.path[k].n_jumps == b.path[k].n_jumps);
+        CHECK(!memcmp(a.path[k].jumps, b.path[k].jumps, sizeof a.path[k].jumps));
+        CHECK(a.path[k].n_samples == b.path[k].n_samples &&
+              !memcmp(a.path[k].samples, b.path[k].samples,
+                      (size_t)a.path[k].n_samples * sizeof *a.path[k].samples));
+    }
+    CHECK(!memcmp(a.bend, b.bend, sizeof a.bend));
+    kc_paths_free(&a);
+    kc_paths_free(&b);
+}
+
 /* NULL handles: nothing happens, a run says so. */
 static void test_null(void)
 {
@@ -232,6 +259,7 @@ static void test_error_location(void)
 static const check_case cases[] = {
     CHECK_CASE(test_choices),        CHECK_CASE(test_defaults),  CHECK_CASE(test_checks),
     CHECK_CASE(test_null),           CHECK_CASE(test_observers), CHECK_CASE(test_error_location),
+    CHECK_CASE(test_paths_trace),
 };
 
 int main(int argc, char **argv)

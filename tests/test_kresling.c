@@ -180,6 +180,9 @@ static void test_errors(void)
         int st = kc_segment_init(&s, &cases[i].p, cases[i].require, &bad);
         CHECK(st == cases[i].status);
         CHECK(bad && !strcmp(bad, cases[i].field));
+        bad = NULL; /* the checks of a definition (kc_segment_check) refuse the same */
+        CHECK(kc_segment_check(&s, &cases[i].p, cases[i].require, &bad) == cases[i].status);
+        CHECK(bad && !strcmp(bad, cases[i].field));
     }
     /* monostable quantities are available when asked for */
     kc_segment_params p = {8, 30, 0.4, 15, NAN, NAN, 1000};
@@ -203,6 +206,39 @@ static void test_errors(void)
     CHECK(kc_segment_init(&s, &q, 1, &bad) == KC_OK);
     q.l_max = nextafter(r2[0], 0.0);
     CHECK(kc_segment_init(&s, &q, 1, &bad) == KC_EDOM);
+}
+
+/* kc_segment_check: kc_segment_init's geometry and stops without the inflections and the
+ * barrier (the definition's checks use it; crawl path set each segment up six times). */
+static void test_check(void)
+{
+    kc_segment_params ps[] = {{8, 30, 0.8, 15, NAN, NAN, 1000}, {8, 30, 0.6, 5, NAN, NAN, 5000},
+                              {8, 30, 1.0, 15, NAN, NAN, 1000}, {6, 20, 0.4, 10, NAN, 30, 1000},
+                              {8, 30, 0.8, 15, 10, 70, 1000}};
+    for (size_t i = 0; i < sizeof ps / sizeof ps[0]; i++) {
+        kc_segment a, b;
+        const char *bad_a = "x", *bad_b = "x";
+        int req = ps[i].lambda > 0.5;
+        CHECK(kc_segment_init(&a, &ps[i], req, &bad_a) == KC_OK && !bad_a);
+        CHECK(kc_segment_check(&b, &ps[i], req, &bad_b) == KC_OK && !bad_b);
+        CHECK(b.n_infl == 0 && isnan(b.l_top) && isnan(b.barrier));
+        CHECK(!a.bistable || (a.n_infl >= 1 && isfinite(a.l_top)));
+        /* everything else is the same, bit for bit */
+        CHECK(!memcmp(&a.p, &b.p, sizeof a.p) && a.bistable == b.bistable);
+        const double x[] = {a.phi, a.gamma, a.R, a.D_i, a.B_i, a.D_g, a.B_g, a.theta_g,
+                            a.alpha0, a.alpha1, a.l1, a.l_geo_min, a.l_geo_max, a.lo, a.hi,
+                            a.th0, a.c0, a.s0h, a.c0h, a.sphi, a.cphi, a.spsi, a.cpsi};
+        const double y[] = {b.phi, b.gamma, b.R, b.D_i, b.B_i, b.D_g, b.B_g, b.theta_g,
+                            b.alpha0, b.alpha1, b.l1, b.l_geo_min, b.l_geo_max, b.lo, b.hi,
+                            b.th0, b.c0, b.s0h, b.c0h, b.sphi, b.cphi, b.spsi, b.cpsi};
+        for (size_t k = 0; k < sizeof x / sizeof x[0]; k++)
+            CHECK(x[k] == y[k] || (isnan(x[k]) && isnan(y[k])));
+    }
+    /* the stop ranges of parameters the model refuses are NAN, not uninitialised */
+    kc_segment_params q = {2, 30, 0.8, 15, NAN, NAN, 1000};
+    double r1[2], r2[2];
+    kc_segment_stop_ranges(&q, r1, r2);
+    CHECK(isnan(r1[0]) && isnan(r1[1]) && isnan(r2[0]) && isnan(r2[1]));
 }
 
 static void test_handler(const char *reason, const char *file, int line, int gsl_errno)
@@ -240,6 +276,7 @@ static const check_case cases[] = {
     CHECK_CASE(test_inverse),
     CHECK_CASE(test_scale),
     CHECK_CASE(test_errors),
+    CHECK_CASE(test_check),
     CHECK_CASE(test_gsl_handler),
 };
 

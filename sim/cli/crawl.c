@@ -482,7 +482,7 @@ static int cmd_path(int argc, char **argv)
         return rc;
     /* the paths are sampled every path.step only for the CSV and the plot; otherwise event
      * to event */
-    int st = kc_paths_run(&sc.def, a.csv || a.plot ? sc.def.path_step : 0.0, &p, &e);
+    int st = kc_paths_trace(&sc.def, a.csv || a.plot ? sc.def.path_step : 0.0, &p, &e);
     static kc_report r;
     r = kc_report_of(&sc, &p);
     if (!p.anchors && p.no_anchors.status) { /* the paths stand on their own, without radii */

@@ -143,12 +143,13 @@ static int segment_error(const kc_def *d, int i, int st, const char *bad, kc_err
     return kc_error_set(err, KC_ESCENE, key, range, "%.15g is out of range", v);
 }
 
-/* The segments of d, initialised into seg (each once: the set-up is 0.3 M instructions). */
+/* The segments of d checked into seg: their geometry (kc_segment_check; the checks need
+ * no inflections, whose search is nearly all of kc_segment_init's 0.3 M instructions). */
 static int init_segments(const kc_def *d, kc_segment seg[KC_MAX_SEGMENTS], kc_error *err)
 {
     for (int i = 0; i < d->n_segments; i++) {
         const char *bad = NULL;
-        int st = kc_segment_init(&seg[i], &d->segments[i].p, d->analysis == KC_ANALYSIS_PATH, &bad);
+        int st = kc_segment_check(&seg[i], &d->segments[i].p, d->analysis == KC_ANALYSIS_PATH, &bad);
         if (st != KC_OK)
             return segment_error(d, i, st, bad, err);
     }

@@ -37,8 +37,15 @@ int kc_paths_run(const kc_def *d, double step, kc_paths *p, kc_error *err)
 {
     kc_error_clear(err);
     int st = kc_paths_segments(d, p, err);
-    if (st || d->analysis != KC_ANALYSIS_PATH)
-        return st;
+    return st ? st : kc_paths_trace(d, step, p, err);
+}
+
+int kc_paths_trace(const kc_def *d, double step, kc_paths *p, kc_error *err)
+{
+    kc_error_clear(err);
+    int st;
+    if (d->analysis != KC_ANALYSIS_PATH)
+        return KC_OK;
     double t0 = kc_wall_time();
     if ((st = kc_chain_init(&p->chain, p->seg, p->n)))
         return kc_error_set(err, KC_ESCENE, "segments", NULL, "%s", kc_strerror(st));

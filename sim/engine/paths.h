@@ -42,6 +42,9 @@ int kc_paths_segments(const kc_def *d, kc_paths *p, kc_error *err);
  * solver's status when a path or the coupled path fails; err names the key or the stage.
  * Release with kc_paths_free (also after a failure). Thread-safe (one p per thread). */
 int kc_paths_run(const kc_def *d, double step, kc_paths *p, kc_error *err);
+/* kc_paths_run after kc_paths_segments(d, p) succeeded (the segments set up once: 0.3 M
+ * instructions each): the same results. */
+int kc_paths_trace(const kc_def *d, double step, kc_paths *p, kc_error *err);
 void kc_paths_free(kc_paths *p);
 
 #endif

@@ -209,7 +209,7 @@ int kcrawl_path(const kcrawl_scene *s, kcrawl_result **out, kcrawl_error *err)
     kc_error e;
     int st = kc_paths_segments(&sc->def, p, &e);
     if (!st)
-        st = kc_paths_run(&sc->def, 0.0, p, &e);
+        st = kc_paths_trace(&sc->def, 0.0, p, &e);
     if (st) { /* located as crawl path locates it */
         char msg[2 * KC_ERROR_TEXT + 8];
         kc_scene_error(sc, &e, msg, sizeof msg);
