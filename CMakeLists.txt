@@ -22,6 +22,7 @@ if(NOT CSV_INCLUDE_DIR OR NOT CSV_LIBRARY)
   message(FATAL_ERROR "libcsv not found (Debian: apt-get install libcsv-dev)")
 endif()
 find_package(OpenMP REQUIRED COMPONENTS C)
+find_package(Threads REQUIRED) # libgomp.a (below) needs them
 find_package(MPI REQUIRED COMPONENTS C) # crawl sweep under mpirun (sim/cli/sweep_mpi.c, crawl-mpi only)
 
 set(KC_WARNINGS -Wall -Wextra -pedantic -Wshadow -Wconversion -Werror=implicit-function-declaration)
@@ -145,6 +146,18 @@ kc_dep(KC_LIBCONFIG PkgConfig::LIBCONFIG ARCHIVES config)
 kc_dep(KC_JANSSON PkgConfig::JANSSON ARCHIVES jansson)
 kc_dep(KC_CSV ${CSV_LIBRARY} ARCHIVES csv)
 kc_dep(KC_NETTLE PkgConfig::NETTLE ARCHIVES nettle)
+# OpenMP (the serial sweep's threads): GCC's libgomp.a (a shared libgomp and the libgcc_s it
+# loads were two of the six libraries left at start-up: README "Start-up time").
+execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=libgomp.a OUTPUT_VARIABLE KC_GOMP_A
+                OUTPUT_STRIP_TRAILING_WHITESPACE)
+if(CMAKE_C_COMPILER_ID STREQUAL "GNU" AND IS_ABSOLUTE "${KC_GOMP_A}" AND EXISTS "${KC_GOMP_A}")
+  add_library(kc_static_openmp INTERFACE)
+  target_compile_options(kc_static_openmp INTERFACE $<TARGET_PROPERTY:OpenMP::OpenMP_C,INTERFACE_COMPILE_OPTIONS>)
+  target_link_libraries(kc_static_openmp INTERFACE ${KC_GOMP_A} Threads::Threads)
+  set(KC_OPENMP "$<IF:$<BOOL:$<TARGET_PROPERTY:KC_STATIC_DEPS>>,kc_static_openmp,OpenMP::OpenMP_C>")
+else()
+  set(KC_OPENMP OpenMP::OpenMP_C)
+endif()
 
 # kc_add_libs(SUFFIX FLAGS...): the layer libraries, once per build flavour; kc_sim${SUFFIX}
 # is all of them (what the command-line tool and the tests link).
@@ -167,7 +180,7 @@ function(kc_add_libs suffix)
   add_dependencies(kc_io${suffix} kc_git_revision)
   add_library(kc_study${suffix} STATIC ${KC_STUDY_SOURCES})
   target_compile_options(kc_study${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
-  target_link_libraries(kc_study${suffix} PUBLIC kc_io${suffix} OpenMP::OpenMP_C)
+  target_link_libraries(kc_study${suffix} PUBLIC kc_io${suffix} ${KC_OPENMP})
   add_library(kc_sim${suffix} INTERFACE)
   target_link_libraries(kc_sim${suffix} INTERFACE kc_study${suffix})
   add_library(kc_plot${suffix} STATIC ${KC_PLOT_SOURCES})
@@ -211,6 +224,13 @@ kc_add_crawl("")
 # the shared libraries (ASan instruments only what is compiled with it, and the archives'
 # code is not).
 set_target_properties(crawl crawl-mpi PROPERTIES KC_STATIC_DEPS ON)
+# ... and libgcc (-static-libgcc; libgcc_s was one of the libraries loaded at start-up), and
+# no PIE (-no-pie: without it the loader applies ~1 950 relative relocations at every start,
+# writing pages it then has to copy). README "Start-up time" has the measurements.
+if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
+  target_link_options(crawl PRIVATE -static-libgcc -no-pie)
+  target_link_options(crawl-mpi PRIVATE -static-libgcc -no-pie)
+endif()
 
 # ---- The library for other programs (sim/kcrawl/kcrawl.h, README "Use from other programs"):
 # libkcrawl.so (the layers' objects, position-independent, behind the C API of kcrawl.h alone:

@@ -126,8 +126,16 @@ endif()
 # crawl starts near the floor (README "Start-up time"): GSL, ODE, libconfig, jansson, libcsv
 # and nettle linked statically, MPI and PLplot not linked (crawl-mpi, the plot module); the
 # plot module needs PLplot and none of the layers' libraries (it uses the executable's).
+# With GCC also no libgomp and no libgcc_s (linked statically) and no PIE (an ELF of type
+# EXEC: no relative relocations at start-up).
+set(KC_NOT_LINKED gsl|gslcblas|ode|config|jansson|csv|nettle|mpi|plplot|cairo)
+set(KC_EXEC_TYPE "")
+if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
+  string(APPEND KC_NOT_LINKED "|gomp|gcc_s")
+  set(KC_EXEC_TYPE "readelf -h \"$1\" | grep -q 'Type: *EXEC';")
+endif()
 add_test(NAME crawl_links
-         COMMAND bash -c "set -e; l=$(ldd \"$1\"); echo \"$l\"; ! grep -E 'lib(gsl|gslcblas|ode|config|jansson|csv|nettle|mpi|plplot|cairo)[.]' <<<\"$l\"; grep -q libplplot <(ldd \"$2\"); ! grep -E 'lib(gsl|ode|config|jansson)[.]' <(ldd \"$2\"); grep -q libmpi <(ldd \"$3\")"
+         COMMAND bash -c "set -e; l=$(ldd \"$1\"); echo \"$l\"; ! grep -E 'lib(${KC_NOT_LINKED})[.]' <<<\"$l\"; ${KC_EXEC_TYPE} grep -q libplplot <(ldd \"$2\"); ! grep -E 'lib(gsl|ode|config|jansson)[.]' <(ldd \"$2\"); grep -q libmpi <(ldd \"$3\")"
                  _ $<TARGET_FILE:crawl> $<TARGET_FILE:kcrawl_plot> $<TARGET_FILE:crawl-mpi>)
 set_tests_properties(crawl_links PROPERTIES LABELS cli)
 
