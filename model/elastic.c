@@ -631,11 +631,11 @@ static int tip_eval(const kc_segment *s, const kc_anchor_params *a, const kc_ela
     evalst ev;
     th[0] = psi;
     int it = -1;
-    if (warm && warm->n == n) { /* the previous shape, turned with the clamp */
+    if (warm && warm->n == n) { /* the previous shape, turned with the clamp (solve fails at
+                                   once, th untouched, where it is infeasible) */
         for (int i = 1; i <= n; i++)
             th[i] = psi + warm->rel[i];
-        if (isfinite(energy(&c, th)))
-            it = solve(&c, th, &ev, H);
+        it = solve(&c, th, &ev, H);
     }
     if (it < 0) {
         start_shape(&c, th);
@@ -866,7 +866,8 @@ static double cubic_at(const double c[4], double x)
 
 typedef struct {
     kc_elastic_table *t;
-    double tol_u[3], tol_f[NF];
+    double tol_u[3], tol_f[NF];  /* the refinement's tolerances (the fields' also when they
+                                    are not stored: the same nodes either way) */
     int status;
     double relax; /* the header's tolerances times this */
 } tbuild;
@@ -886,7 +887,7 @@ static int tpanel(tbuild *b, const tnode *A, const tnode *B)
     t->contact[i] = 1;
     quintic(A, B, t->u[i]);
     double h = B->l - A->l;
-    for (int k = 0; k < NF; k++)
+    for (int k = 0; t->fields && k < NF; k++)
         cubic(h, A->f[k], A->df[k], B->f[k], B->df[k], t->f[i][k]);
     return KC_OK;
 }
@@ -1026,12 +1027,15 @@ static int table_pass(kc_elastic_table *t, tbuild *bp, const double *br, int nb)
     return st;
 }
 
-int kc_elastic_table_build(kc_elastic_table *t, const kc_segment *s, const kc_anchor_params *a,
-                           const kc_elastic_params *e, double pipe_radius, double lo, double hi)
+static int table_build(kc_elastic_table *t, const kc_segment *s, const kc_anchor_params *a,
+                       const kc_elastic_params *e, double pipe_radius, double lo, double hi,
+                       int fields)
 {
     /* the header only: the node arrays are written as the build fills them (a memset of
-     * the 388 kB would cost as much as 15 model solves) */
+     * the 388 kB would cost as much as 15 model solves, and every page of it a fault) */
     t->n = 0;
+    t->n_onsets = 0;
+    t->fields = fields;
     t->evaluations = 0;
     t->s = *s;
     t->a = *a;
@@ -1044,11 +1048,13 @@ int kc_elastic_table_build(kc_elastic_table *t, const kc_segment *s, const kc_an
     if (kc_elastic_check(s, a, e, pipe_radius, &bad) ||
         !(isfinite(lo) && isfinite(hi) && lo < hi && lo >= s->l_geo_min && hi <= s->l_geo_max))
         return KC_EDOM;
-    double br[18];
+    double br[KC_ELASTIC_TABLE_ONSETS + 2];
     int nb = 0, st;
     br[nb++] = lo;
-    if ((st = kc_elastic_onset(s, a, pipe_radius, lo, hi, br + 1, 16, &nb)))
+    if ((st = kc_elastic_onset(s, a, pipe_radius, lo, hi, br + 1, KC_ELASTIC_TABLE_ONSETS, &nb)))
         return st;
+    t->n_onsets = nb;
+    memcpy(t->onsets, br + 1, (size_t)nb * sizeof *br);
     nb++;
     if (br[nb - 1] < hi)
         br[nb++] = hi;
@@ -1064,8 +1070,32 @@ int kc_elastic_table_build(kc_elastic_table *t, const kc_segment *s, const kc_an
     }
     if (st) {
         t->n = 0;
+        t->n_onsets = 0;
         return st;
     }
+    return KC_OK;
+}
+
+int kc_elastic_table_build(kc_elastic_table *t, const kc_segment *s, const kc_anchor_params *a,
+                           const kc_elastic_params *e, double pipe_radius, double lo, double hi)
+{
+    return table_build(t, s, a, e, pipe_radius, lo, hi, 1);
+}
+
+int kc_elastic_table_build_energy(kc_elastic_table *t, const kc_segment *s,
+                                  const kc_anchor_params *a, const kc_elastic_params *e,
+                                  double pipe_radius, double lo, double hi)
+{
+    return table_build(t, s, a, e, pipe_radius, lo, hi, 0);
+}
+
+int kc_elastic_table_onsets(const kc_elastic_table *t, double *l_on, int max, int *n)
+{
+    *n = 0;
+    if (t->n < 2)
+        return KC_EDOM;
+    for (int k = 0; k < t->n_onsets && k < max; k++)
+        l_on[(*n)++] = t->onsets[k];
     return KC_OK;
 }
 
@@ -1136,7 +1166,7 @@ int kc_elastic_table_tip(const kc_elastic_table *t, double l, kc_elastic_tip *ou
         memset(out, 0, sizeof *out);
         return KC_EDOM;
     }
-    if (!t->contact[i] || (l == t->l[i] && i > 0 && !t->contact[i - 1]))
+    if (!t->fields || !t->contact[i] || (l == t->l[i] && i > 0 && !t->contact[i - 1]))
         return kc_elastic_tip_at(&t->s, &t->a, &t->e, 0, l, t->pipe_radius, out);
     double x = l - t->l[i], u[3], f[NF];
     quintic_at(t->u[i], x, u);

@@ -214,27 +214,33 @@ int kc_elastic_energy(const kc_segment *s, const kc_anchor_params *a, const kc_e
 #define KC_ELASTIC_TABLE_NODES 1024  /* nodes per table */
 #define KC_ELASTIC_TABLE_COARSE 1.0  /* mm, largest node spacing */
 #define KC_ELASTIC_TABLE_BUCKETS 256 /* uniform index over [lo, hi] for the panel search */
+#define KC_ELASTIC_TABLE_ONSETS 16   /* contact onsets/releases kept (kc_elastic_onset's max) */
 /* cubic fields: z, normal, deflection, tip_rotation, foam_compression, contact_length,
  * sheet_tip[2], sheet_radius, free_gap */
 #define KC_ELASTIC_TABLE_FIELDS 10
 
 typedef struct kc_elastic_table {
+    /* the scalars first, the node arrays last: a build writes only the pages it fills */
     kc_segment s;
     kc_anchor_params a;
     kc_elastic_params e;
     double pipe_radius, lo, hi; /* mm */
     double angle0;              /* rad, tip 0's hinge angle (bottom edge: its contact angle) */
     int n;                      /* nodes */
-    double l[KC_ELASTIC_TABLE_NODES];              /* mm, ascending; l[0] = lo, l[n-1] = hi */
-    unsigned char contact[KC_ELASTIC_TABLE_NODES]; /* panel [l[i], l[i+1]] touches */
-    double u[KC_ELASTIC_TABLE_NODES][6]; /* one tip's U on the panel: sum c_k (l - l_i)^k */
-    double f[KC_ELASTIC_TABLE_NODES][KC_ELASTIC_TABLE_FIELDS][4]; /* cubic fields, the same */
+    int fields;                 /* 1: f holds the fields (kc_elastic_table_build); 0: energy
+                                   only (kc_elastic_table_build_energy) */
+    int n_onsets;               /* the build's kc_elastic_onset over [lo, hi] */
+    double onsets[KC_ELASTIC_TABLE_ONSETS];   /* mm, ascending */
     int evaluations;                          /* model solves used by the build */
     double relax;                             /* tolerances used: the ones above times this
                                                  (1; 1e2 or 1e4 for a design the model
                                                  resolves coarsely, e.g. a limp sheet) */
     double bscale;                            /* 1/mm, buckets per mm */
     int bucket[KC_ELASTIC_TABLE_BUCKETS + 1]; /* first panel of each bucket of [lo, hi] */
+    double l[KC_ELASTIC_TABLE_NODES];              /* mm, ascending; l[0] = lo, l[n-1] = hi */
+    unsigned char contact[KC_ELASTIC_TABLE_NODES]; /* panel [l[i], l[i+1]] touches */
+    double u[KC_ELASTIC_TABLE_NODES][6]; /* one tip's U on the panel: sum c_k (l - l_i)^k */
+    double f[KC_ELASTIC_TABLE_NODES][KC_ELASTIC_TABLE_FIELDS][4]; /* cubic fields, the same */
 } kc_elastic_table;
 
 /* Build the table of segment s's anchors over [lo, hi] (mm; inside [l_geo_min, l_geo_max]).
@@ -244,6 +250,20 @@ typedef struct kc_elastic_table {
  * On error the table is empty (every evaluation returns KC_EDOM). */
 int kc_elastic_table_build(kc_elastic_table *t, const kc_segment *s, const kc_anchor_params *a,
                            const kc_elastic_params *e, double pipe_radius, double lo, double hi);
+
+/* The same table without the fields (f is not written): the same nodes, energy, force and
+ * stiffness, bit for bit (the fields are computed for the refinement either way), for callers
+ * that read only those (the equilibrium paths: `crawl path`); about half the pages a full
+ * table writes (each page a fault at start-up; README "Start-up time"). kc_elastic_table_tip
+ * on it solves the model at l (kc_elastic_tip_at). */
+int kc_elastic_table_build_energy(kc_elastic_table *t, const kc_segment *s,
+                                  const kc_anchor_params *a, const kc_elastic_params *e,
+                                  double pipe_radius, double lo, double hi);
+
+/* The contact onsets/releases in [lo, hi] as kc_elastic_onset(s, a, pipe_radius, lo, hi,
+ * l_on, max, n) gives them (the build found them: at most KC_ELASTIC_TABLE_ONSETS). KC_OK;
+ * KC_EDOM (n = 0) for a table that was not built. */
+int kc_elastic_table_onsets(const kc_elastic_table *t, double *l_on, int max, int *n);
 
 /* U (N mm), dU/dl (N), d2U/dl2 (N/mm) of the segment's anchors together (count x one tip),
  * as kc_elastic_energy (any pointer may be NULL). KC_EDOM (all 0) outside [lo, hi]. */
@@ -258,7 +278,7 @@ int kc_elastic_table_load(const void *ctx, double l, double *U, double *dU, doub
 /* Tip 0's state as kc_elastic_tip_at: touching, z, angle, radius, normal, deflection,
  * tip_rotation, foam_compression, contact_length, free_gap, energy, force, stiffness,
  * sheet_tip, sheet_radius (iterations 0). Other tips: the angle turns by 2 pi k / count.
- * KC_EDOM outside [lo, hi]. */
+ * KC_EDOM outside [lo, hi]. A table without fields (_build_energy): kc_elastic_tip_at. */
 int kc_elastic_table_tip(const kc_elastic_table *t, double l, kc_elastic_tip *out);
 
 /* Nothing to release (fixed capacity); kept so that callers need not know. */

@@ -191,6 +191,57 @@ static void test_full_face(void)
     check_errs(&er);
 }
 
+/* The energy-only table (kc_elastic_table_build_energy, what `crawl path` builds): the same
+ * nodes and panels as the whole table bit for bit, so the equilibrium paths do not depend on
+ * which was built; its tips are the model's. The onsets the build keeps are kc_elastic_onset's
+ * (the coupling reads them instead of searching again). */
+static void test_energy_only(void)
+{
+    if (tab[0].n == 0)
+        test_prototype();
+    kc_elastic_params e = kc_elastic_defaults();
+    static kc_elastic_table t;
+    for (int i = 0; i < 2; i++) {
+        const kc_segment *s = &seg[i];
+        const kc_elastic_table *w = &tab[i];
+        CHECK(kc_elastic_table_build_energy(&t, s, &anc[i], &e, RP, s->lo, s->hi) == KC_OK);
+        CHECK(w->fields == 1 && t.fields == 0);
+        CHECK(t.n == w->n && t.evaluations == w->evaluations && t.relax == w->relax);
+        CHECK(!memcmp(t.l, w->l, (size_t)t.n * sizeof t.l[0]));
+        CHECK(!memcmp(t.contact, w->contact, (size_t)t.n * sizeof t.contact[0]));
+        for (int j = 0; j + 1 < t.n; j++) /* the panels in contact (free ones have no U) */
+            CHECK(!t.contact[j] || !memcmp(t.u[j], w->u[j], sizeof t.u[j]));
+        CHECK(!memcmp(t.bucket, w->bucket, sizeof t.bucket));
+        for (int k = 0; k < 200; k++) {
+            double l = s->lo + (s->hi - s->lo) * urand(), U[2], F[2], K[2];
+            CHECK(kc_elastic_table_energy(&t, l, &U[0], &F[0], &K[0]) == KC_OK);
+            CHECK(kc_elastic_table_energy(w, l, &U[1], &F[1], &K[1]) == KC_OK);
+            CHECK(U[0] == U[1] && F[0] == F[1] && K[0] == K[1]);
+        }
+        double l = 0.5 * (s->lo + w->onsets[0]); /* in contact (both segments touch at lo) */
+        kc_elastic_tip a, b;
+        CHECK(kc_elastic_table_tip(&t, l, &a) == KC_OK && a.touching);
+        CHECK(kc_elastic_tip_at(s, &anc[i], &e, 0, l, RP, &b) == KC_OK);
+        CHECK(a.z == b.z && a.normal == b.normal && a.energy == b.energy && a.iterations > 0);
+        /* the onsets */
+        double on[KC_ELASTIC_TABLE_ONSETS], ref[KC_ELASTIC_TABLE_ONSETS];
+        for (int max = 1; max <= KC_ELASTIC_TABLE_ONSETS; max *= 4) {
+            int n, nr;
+            CHECK(kc_elastic_table_onsets(&t, on, max, &n) == KC_OK);
+            CHECK(kc_elastic_onset(s, &anc[i], RP, s->lo, s->hi, ref, max, &nr) == KC_OK);
+            CHECK(n == nr && n >= 1 && !memcmp(on, ref, (size_t)n * sizeof *on));
+        }
+    }
+    static kc_elastic_table bad;
+    kc_elastic_params eb = e;
+    eb.sheet_modulus = -1;
+    CHECK(kc_elastic_table_build_energy(&bad, &seg[0], &anc[0], &eb, RP, seg[0].lo, seg[0].hi) ==
+          KC_EDOM);
+    double on[4];
+    int n = 7;
+    CHECK(kc_elastic_table_onsets(&bad, on, 4, &n) == KC_EDOM && n == 0);
+}
+
 static void test_bad(void)
 {
     kc_elastic_params e = kc_elastic_defaults();
@@ -222,6 +273,7 @@ static const check_case cases[] = {
     CHECK_CASE(test_prototype),
     CHECK_CASE(test_consistency),
     CHECK_CASE(test_full_face),
+    CHECK_CASE(test_energy_only),
     CHECK_CASE(test_bad),
 };
 

@@ -95,9 +95,10 @@ kc_elastic_params kc_def_elastic(const kc_def *sc, int g)
     return e;
 }
 
-int kc_def_anchor_tables(const kc_def *sc, const kc_segment *seg,
-                         const kc_anchor_params anc[KC_CHAIN_MAX], kc_anchor_tables *tabs,
-                         kc_error *err)
+/* fields: 1 the whole tables, 0 energy only (kc_elastic_table_build_energy) */
+static int build_tables(const kc_def *sc, const kc_segment *seg,
+                        const kc_anchor_params anc[KC_CHAIN_MAX], kc_anchor_tables *tabs,
+                        int fields, kc_error *err)
 {
     memset(tabs, 0, sizeof *tabs);
     if (isnan(sc->pipe_radius))
@@ -109,8 +110,8 @@ int kc_def_anchor_tables(const kc_def *sc, const kc_segment *seg,
         kc_elastic_params e = kc_def_elastic(sc, g);
         int st = (tabs->t[i] = malloc(sizeof *tabs->t[i])) ? KC_OK : KC_ENOMEM;
         if (!st)
-            st = kc_elastic_table_build(tabs->t[i], &seg[i], &anc[i], &e, sc->pipe_radius,
-                                        seg[i].lo, seg[i].hi);
+            st = (fields ? kc_elastic_table_build : kc_elastic_table_build_energy)(
+                tabs->t[i], &seg[i], &anc[i], &e, sc->pipe_radius, seg[i].lo, seg[i].hi);
         if (st) {
             char key[64];
             snprintf(key, sizeof key, "anchors.%d", g);
@@ -119,6 +120,20 @@ int kc_def_anchor_tables(const kc_def *sc, const kc_segment *seg,
         }
     }
     return KC_OK;
+}
+
+int kc_def_anchor_tables(const kc_def *sc, const kc_segment *seg,
+                         const kc_anchor_params anc[KC_CHAIN_MAX], kc_anchor_tables *tabs,
+                         kc_error *err)
+{
+    return build_tables(sc, seg, anc, tabs, 1, err);
+}
+
+int kc_def_anchor_energy_tables(const kc_def *sc, const kc_segment *seg,
+                                const kc_anchor_params anc[KC_CHAIN_MAX], kc_anchor_tables *tabs,
+                                kc_error *err)
+{
+    return build_tables(sc, seg, anc, tabs, 0, err);
 }
 
 void kc_anchor_tables_free(kc_anchor_tables *tabs)
@@ -140,8 +155,7 @@ int kc_def_couple(const kc_def *sc, kc_chain *c, const kc_anchor_tables *tabs, k
         if (!t)
             continue;
         kc_seg_load ld = {.eval = kc_elastic_table_load, .ctx = t};
-        int st = kc_elastic_onset(&t->s, &t->a, t->pipe_radius, t->lo, t->hi, ld.breaks,
-                                  KC_LOAD_MAX_BREAKS, &ld.n_breaks);
+        int st = kc_elastic_table_onsets(t, ld.breaks, KC_LOAD_MAX_BREAKS, &ld.n_breaks);
         if (!st)
             st = kc_chain_set_load(c, i, &ld);
         if (st) {

@@ -33,6 +33,11 @@ typedef struct {
 int kc_def_anchor_tables(const kc_def *d, const kc_segment *seg,
                          const kc_anchor_params anc[KC_CHAIN_MAX], kc_anchor_tables *tabs,
                          kc_error *err);
+/* The same tables without their tip fields (kc_elastic_table_build_energy: the same energy,
+ * force and stiffness, bit for bit), for the equilibrium paths (kc_paths_run). */
+int kc_def_anchor_energy_tables(const kc_def *d, const kc_segment *seg,
+                                const kc_anchor_params anc[KC_CHAIN_MAX], kc_anchor_tables *tabs,
+                                kc_error *err);
 void kc_anchor_tables_free(kc_anchor_tables *tabs);
 
 /* Coupling (key coupling): the touching elastic anchors' stored energy on their segments'

@@ -78,7 +78,7 @@ int kc_paths_trace(const kc_def *d, double step, kc_paths *p, kc_error *err)
         return KC_OK;
     }
     p->anchors = 1;
-    st = kc_def_anchor_tables(d, p->seg, p->anc, &p->tabs, err);
+    st = kc_def_anchor_energy_tables(d, p->seg, p->anc, &p->tabs, err);
     kc_stage_ran(&p->stages, "anchors", kc_wall_time() - t0);
     if (st)
         return st;
