@@ -631,8 +631,13 @@ static int tip_eval(const kc_segment *s, const kc_anchor_params *a, const kc_ela
     evalst ev;
     th[0] = psi;
     int it = -1;
-    if (warm && warm->n == n) { /* the previous shape, turned with the clamp (solve fails at
-                                   once, th untouched, where it is infeasible) */
+    if (warm && warm->n == n && warm->slope) { /* the previous shape carried along its slope */
+        double dl = l - warm->l;
+        for (int i = 1; i <= n; i++)
+            th[i] = psi + warm->rel[i] + warm->drel[i] * dl;
+        it = solve(&c, th, &ev, H); /* fails at once, th untouched, where it is infeasible */
+    }
+    if (it < 0 && warm && warm->n == n) { /* the previous shape, turned with the clamp */
         for (int i = 1; i <= n; i++)
             th[i] = psi + warm->rel[i];
         it = solve(&c, th, &ev, H);
@@ -645,6 +650,7 @@ static int tip_eval(const kc_segment *s, const kc_anchor_params *a, const kc_ela
         return KC_ENOCONV;
     if (warm) {
         warm->n = n;
+        warm->slope = 0;
         for (int i = 1; i <= n; i++)
             warm->rel[i] = th[i] - psi;
     }
@@ -704,6 +710,12 @@ static int tip_eval(const kc_segment *s, const kc_anchor_params *a, const kc_ela
     t[0] = dpsi;
     for (int i = 1; i <= n; i++)
         t[i] = -x[i - 1] * dpsi;
+    if (warm) {
+        warm->slope = 1;
+        warm->l = l;
+        for (int i = 1; i <= n; i++)
+            warm->drel[i] = t[i] - t[0];
+    }
     double dX = -0.5 * h * s0 * t[0], dY = sY + 0.5 * h * c0 * t[0], dXmax = dX;
     double Xr = c.Xc + 0.5 * h * c0, Xbest = Xr;
     double dpl = p0 * t[0], dql = p0 * t[0];

@@ -150,6 +150,11 @@ int kc_elastic_tip_at(const kc_segment *s, const kc_anchor_params *a, const kc_e
 typedef struct {
     int n;                                /* links of the stored shape, 0 = empty */
     double rel[KC_ELASTIC_MAX_LINKS + 1]; /* rad, link angles minus the clamp angle */
+    /* the table build's solves (which compute the shape's sensitivity) also keep its slope:
+     * their next start is rel + drel (l' - l), closer by the step squared */
+    int slope;                             /* 1: drel and l below are set */
+    double l;                              /* mm, where rel was solved */
+    double drel[KC_ELASTIC_MAX_LINKS + 1]; /* rad/mm, d rel / dl there */
 } kc_elastic_warm;
 int kc_elastic_tip_warm(const kc_segment *s, const kc_anchor_params *a, const kc_elastic_params *e,
                         int k, double l, double pipe_radius, kc_elastic_warm *warm,

@@ -406,6 +406,46 @@ static void test_warm(void)
     }
 }
 
+/* A warm start with the shape's slope (what the table build keeps: rel + drel (l' - l)) gives
+ * the same state in fewer Newton iterations than the plain previous shape. The slope here is
+ * a central difference of two cold solves (independent of the build's sensitivity). */
+static void test_warm_slope(void)
+{
+    kc_elastic_params e = kc_elastic_defaults();
+    for (int i = 0; i < 2; i++) {
+        int plain_iters = 0, slope_iters = 0;
+        for (int g = 0; g < 20; g++) {
+            double l = seg[i].lo + 1.0 + 0.5 * g, d = 1e-4, h = 0.25; /* in contact */
+            kc_elastic_warm wm, wp, w;
+            memset(&wm, 0, sizeof wm);
+            memset(&wp, 0, sizeof wp);
+            kc_elastic_tip t;
+            CHECK(kc_elastic_tip_warm(&seg[i], &anc[i], &e, 0, l - d, RP, &wm, &t) == KC_OK);
+            CHECK(kc_elastic_tip_warm(&seg[i], &anc[i], &e, 0, l + d, RP, &wp, &t) == KC_OK);
+            memset(&w, 0, sizeof w);
+            CHECK(kc_elastic_tip_warm(&seg[i], &anc[i], &e, 0, l, RP, &w, &t) == KC_OK && t.touching);
+            CHECK(w.n == e.links && !w.slope); /* a tip's own solves keep no slope */
+            kc_elastic_warm ws = w;
+            ws.slope = 1;
+            ws.l = l;
+            for (int k = 1; k <= w.n; k++)
+                ws.drel[k] = (wp.rel[k] - wm.rel[k]) / (2 * d);
+            kc_elastic_tip a, b, c;
+            CHECK(kc_elastic_tip_warm(&seg[i], &anc[i], &e, 0, l + h, RP, &w, &a) == KC_OK);
+            CHECK(kc_elastic_tip_warm(&seg[i], &anc[i], &e, 0, l + h, RP, &ws, &b) == KC_OK);
+            CHECK(kc_elastic_tip_at(&seg[i], &anc[i], &e, 0, l + h, RP, &c) == KC_OK);
+            CHECK_NEAR(b.energy, c.energy, 1e-12 * (1 + c.energy));
+            CHECK_NEAR(b.force, c.force, 1e-9 * (1 + fabs(c.force)));
+            CHECK_NEAR(b.normal, c.normal, 1e-9 * (1 + c.normal));
+            plain_iters += a.iterations;
+            slope_iters += b.iterations;
+        }
+        printf("segment %d: %d Newton iterations from the previous shape, %d with its slope\n", i,
+               plain_iters, slope_iters);
+        CHECK(slope_iters < plain_iters);
+    }
+}
+
 /* ---- limits and bounds ---------------------------------------------------------------- */
 
 static void test_limits(void)
@@ -540,6 +580,7 @@ static const check_case cases[] = {
     CHECK_CASE(test_shooting),
     CHECK_CASE(test_derivatives),
     CHECK_CASE(test_warm),
+    CHECK_CASE(test_warm_slope),
     CHECK_CASE(test_limits),
     CHECK_CASE(test_symmetry),
     CHECK_CASE(test_params),
