@@ -37,8 +37,15 @@ int kc_paths_run(const kc_def *d, double step, kc_paths *p, kc_error *err)
 {
     kc_error_clear(err);
     int st = kc_paths_segments(d, p, err);
-    if (st || d->analysis != KC_ANALYSIS_PATH)
-        return st;
+    return st ? st : kc_paths_trace(d, step, p, err);
+}
+
+int kc_paths_trace(const kc_def *d, double step, kc_paths *p, kc_error *err)
+{
+    kc_error_clear(err);
+    int st;
+    if (d->analysis != KC_ANALYSIS_PATH)
+        return KC_OK;
     double t0 = kc_wall_time();
     if ((st = kc_chain_init(&p->chain, p->seg, p->n)))
         return kc_error_set(err, KC_ESCENE, "segments", NULL, "%s", kc_strerror(st));
@@ -71,7 +78,7 @@ int kc_paths_run(const kc_def *d, double step, kc_paths *p, kc_error *err)
         return KC_OK;
     }
     p->anchors = 1;
-    st = kc_def_anchor_tables(d, p->seg, p->anc, &p->tabs, err);
+    st = kc_def_anchor_energy_tables(d, p->seg, p->anc, &p->tabs, err);
     kc_stage_ran(&p->stages, "anchors", kc_wall_time() - t0);
     if (st)
         return st;
