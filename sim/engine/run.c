@@ -1013,9 +1013,10 @@ static void trust_checks(const setup *s, const lane *ln, kc_run_result *r)
     if (r->ode && sc->robot_support == KC_SUPPORT_FREE)
         warn(r, "robot.support = \"free\" is experimental: the robot is one rigid body (the "
                 "origami's bending is not modelled), its weight rests on the anchors and the "
-                "plate rims, and the per-cycle gait is not converged in drive.dt (prototype: "
-                "cycles of about 0 to 2 mm and of about -15 mm, which ones depends on the fine "
-                "step; README \"Known limitations\"; allowed: robot.support = \"axis\")");
+                "plate rims, which it sags onto (prototype: 8.9 mm; with the pyramid the gait "
+                "settles at about +0.5 or -15 mm per cycle as drive.dt decides, with the cone "
+                "at about -15 mm; README \"Known limitations\"; allowed: robot.support = "
+                "\"axis\")");
     else if (r->ode && sc->dynamics == KC_DYNAMICS_QUASI_STATIC && ln[1].escapes > 0)
         warn(r, "the anchors could not hold the load in %ld time steps: there the robot slid "
                 "as a body of its mass on the axis support, which carries its weight without "
