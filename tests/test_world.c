@@ -602,10 +602,9 @@ static void test_rest(double incline_share, int quasi_static)
     /* (in quasi-static mode the body falls onto its rims with its momentum: the landing adds
      * stick-slip steps, 7 % of them on the 0.8 incline) */
     /* (quasi-static, every step is followed by the solves that bring the body to rest,
-     * settle_solves, each with its own cone passes; on the 0.8 incline, at the cone's edge,
-     * 17.5 % of all the solves end unconverged, 7 % before the settle solves) */
-    CHECK(ws.cone_unconverged < (ws.steps + ws.settle_solves) / 4 &&
-          ws.solves <= KC_WORLD_CONE_PASSES * 2 * (ws.steps + ws.settle_solves) + ws.contact_redos);
+     * settle_solves, each with its own cone passes) */
+    CHECK(ws.cone_unconverged < (ws.steps + ws.settle_solves) / 10 &&
+          ws.solves <= KC_WORLD_CONE_PASSES * 2 * (ws.steps + ws.settle_solves) + 2 * ws.contact_redos);
     if (incline_share < 1) {
         CHECK_REL(fy, W * cos(a), 1e-6);
         CHECK_NEAR(fx, W * sin(a), 1e-6 * W);
@@ -684,8 +683,7 @@ static void test_free_hold(kc_friction law)
            "%.12g N; %.3f solves per step\n",
            law == KC_FRICTION_CONE ? "cone" : "pyramid", F, worst, com, fx, solves_per_step);
     CHECK(touching == 4);
-    /* (the law with the last step's forces: the cone's passes move them by about 1 %) */
-    CHECK(worst <= 1.02);
+    CHECK(worst <= 1.01);
     CHECK(fabs(com) < 1e-6);
     CHECK_REL(fx, -F, 1e-6);
     kc_world_destroy(w);
@@ -1008,8 +1006,9 @@ static void test_free_hold_pyramid(void)
  * 39.2 mm, stiff) clears it by 8.3 mm. Released on the axis (quasi-static), the body sags
  * onto the ring and tips over until the rim stops it. Quasi-static means at rest after every
  * step: after the very first one the contact forces carry the weight (vertical sum and the
- * moments about the centre of mass), the rim touches, nothing was redone with the real
- * inertia (the sag is no escape), and nothing moves after it. */
+ * moments about the centre of mass), each contact's normal force is its spring's k depth and
+ * its friction within the cone (the isotropic law), the rim touches, nothing was redone with
+ * the real inertia (the sag is no escape), and nothing moves after it. */
 static void test_free_tip_over(void)
 {
     kc_world_def d = base_def(12);
@@ -1019,13 +1018,15 @@ static void test_free_tip_over(void)
     d.inertia_axial = 0.5 * RING_MASS * RING_R * RING_R;
     d.inertia_tilt = RING_MASS * (RING_R * RING_R / 4 + RING_X * RING_X);
     d.gravity[1] = -G;
+    d.friction = KC_FRICTION_CONE;
     kc_world *w = make(&d);
+    const double k_ring = 0.05, k_rim = 10.0; /* N/mm */
     for (int k = 0; k < 4; k++) {
-        kc_world_set_tip_surface(w, k, RING_MU, 0.05, 0.0);
+        kc_world_set_tip_surface(w, k, RING_MU, k_ring, 0.0);
         tip_polar(w, k, -RING_X, RING_PIPE + 1e-3, (k + 0.5) * PI / 2, 0, 0);
     }
     for (int k = 4; k < 12; k++) {
-        kc_world_set_tip_surface(w, k, RING_MU, 10.0, 0.0);
+        kc_world_set_tip_surface(w, k, RING_MU, k_rim, 0.0);
         tip_polar(w, k, RING_X, RING_R, ring_phi(k), 0, 0);
     }
     const double W = RING_MASS * 1e-3 * G;
@@ -1036,7 +1037,7 @@ static void test_free_tip_over(void)
             continue;
         kc_body_state b;
         kc_world_body(w, &b);
-        double fy = 0, m[3] = {0, 0, 0};
+        double fy = 0, m[3] = {0, 0, 0}, law = 0, coulomb = 0; /* worst misfits, N */
         int rim = 0;
         for (int k = 0; k < 12; k++) {
             kc_tip_state s;
@@ -1044,6 +1045,10 @@ static void test_free_tip_over(void)
             if (!s.contact)
                 continue;
             rim += k >= 4;
+            /* the wall's spring (no preload: the depth at the start of the last solve, which
+             * moved the body by less than 1e-6 mm) and Coulomb's cone */
+            law = fmax(law, fabs(s.normal - (k < 4 ? k_ring : k_rim) * s.depth));
+            coulomb = fmax(coulomb, hypot(s.friction_axial, s.friction_circ) - RING_MU * s.normal);
             double rho = hypot(s.pos_world[1], s.pos_world[2]);
             double er[3] = {0, s.pos_world[1] / rho, s.pos_world[2] / rho};
             double et[3] = {0, -s.pos_world[2] / rho, s.pos_world[1] / rho};
@@ -1062,11 +1067,13 @@ static void test_free_tip_over(void)
         kc_world_stats ws;
         kc_world_get_stats(w, &ws);
         printf("free body tipping over, step %d: sag %.4f mm, pitch %.5f rad, %d rim points "
-               "touch, sum f_y %.12g N (weight %.12g), moments %.3e %.3e %.3e N mm; %ld escape "
-               "redos, %ld settle solves (%ld unconverged), %ld contact redos\n",
-               i + 1, -b.pos[1], asin(b.rot[3]), rim, fy, W, m[0], m[1], m[2], ws.escape_redos,
-               ws.settle_solves, ws.settle_unconverged, ws.contact_redos);
+               "touch, sum f_y %.12g N (weight %.12g), moments %.3e %.3e %.3e N mm, spring law "
+               "%.2e N, |f| - mu N %.2e N; %ld escape redos, %ld settle solves (%ld "
+               "unconverged), %ld contact redos\n",
+               i + 1, -b.pos[1], asin(b.rot[3]), rim, fy, W, m[0], m[1], m[2], law, coulomb,
+               ws.escape_redos, ws.settle_solves, ws.settle_unconverged, ws.contact_redos);
         CHECK(rim > 0);
+        CHECK(law < 1e-6 * W && coulomb < 1e-5 * W);
         CHECK_REL(fy, W, 1e-6);
         for (int j = 0; j < 3; j++)
             CHECK(fabs(m[j]) < 1e-6 * W * RING_X);

@@ -573,6 +573,10 @@ static void tip_contact(kc_world *w, tip *t)
     c.surface.slip1 = c.surface.slip2 = w->slip;
     c.surface.soft_erp = t->soft_erp;
     c.surface.soft_cfm = t->soft_cfm;
+    if (t->depth < 0) { /* spec: no damper across the gap (its force would precede contact) */
+        c.surface.soft_erp = 1.0;
+        c.surface.soft_cfm = 1.0 / (w->def.dt * t->kp);
+    }
     double t2[3];
     memcpy(c.fdir1, t->fdir, sizeof t->fdir);
     cross3(t2, t->n, t->fdir); /* ODE's second direction */
@@ -584,7 +588,7 @@ static void tip_contact(kc_world *w, tip *t)
      * ERP / dt depth + motionN does not clamp it: its spring acts from where it reaches the
      * wall within the step */
     c.surface.motionN = MOTION_SIGN * dot3(t->vel_world, t->n) +
-                        fmin(t->depth, 0.0) * t->soft_erp / w->def.dt;
+                        fmin(t->depth, 0.0) * c.surface.soft_erp / w->def.dt;
     dJointID j = dJointCreateContact(w->world, w->contacts, &c);
     dJointAttach(j, w->body, 0);
     dJointSetFeedback(j, &t->fb);
@@ -749,12 +753,12 @@ static int cone_check(kc_world *w)
     return n;
 }
 
-/* Free body: the points that were short of the wall at the start of the step but are in it at
- * its end (the body's pose after the solve; SPEC_TOL) become contacts (spec) for the next
- * solve of the step. Returns how many. */
+/* Free body, quasi-static: the points that were short of the wall at the start of the step but
+ * are in it at its end (the body's pose after the solve; SPEC_TOL) become contacts (spec) for
+ * the next solve of the step. Returns how many. */
 static int spec_check(kc_world *w)
 {
-    if (w->def.axis_joint)
+    if (w->def.axis_joint || !w->qs_now)
         return 0;
     const dReal *x = dBodyGetPosition(w->body), *R = dBodyGetRotation(w->body);
     int n = 0;
@@ -922,8 +926,11 @@ static void omega_between(const dReal *q0, const dReal *q1, double dt, double om
  * body short of its rest by about the share that spring has of the two (without the settle
  * solves the lag made a fifth of the prototype's steps look like escapes and redid them with
  * the real inertia). The settled forces are the last solve's; the step's motion, reported as
- * its body velocity, the whole way from its start (s0). Returns 0 if the settling stalled
- * (lost: back at s0's tips, for the caller's real-inertia redo), else 1. */
+ * its body velocity, the whole way from its start (s0). Each solve's predictions (the cone's
+ * bounds and slide directions) come from the solve before it. Returns 1 at rest (or still
+ * moving after KC_WORLD_SETTLE_MAX solves: counted); 0 if it is lost (the settling stalled,
+ * or nothing touches any more): back at s0's tips for the caller's real-inertia redo; -1 if
+ * ODE failed. */
 static int settle(kc_world *w, const body_start *s0, double reach)
 {
     static const double rest[2] = {0.0, 0.0};
@@ -944,41 +951,59 @@ static int settle(kc_world *w, const body_start *s0, double reach)
      * at 2e-6 s: the prototype's contact events), the solves crawl to rest, and ODE's
      * factorisation met a zero pivot and aborted the process (drive.dt = 1e-4 s) */
     kc_world_set_dt(w, fmax(dt, QS_DT_REF));
+    int res = 0; /* lost unless it comes to rest */
     for (it = 0; it < KC_WORLD_SETTLE_MAX; it++) {
         dReal x[3], R[12];
+        tip_pose(w, x, R);
+        /* the last solve's forces and slips: the next one's predictions (the cone's bounds
+         * and slide directions) */
+        const dReal *v0 = dBodyGetLinearVel(w->body), *om0 = dBodyGetAngularVel(w->body);
+        for (int k = 0; k < n; k++)
+            tip_result(w, &w->tips[k], v0, om0, x, R);
         dJointGroupEmpty(w->contacts);
         dBodySetLinearVel(w->body, 0, 0, 0);
         dBodySetAngularVel(w->body, 0, 0, 0);
-        tip_pose(w, x, R);
         int touching = 0;
         for (int k = 0; k < n; k++) {
             tip_place(w, &w->tips[k], x, R);
             touching += w->tips[k].depth > 0 && w->tips[k].radial;
         }
         if (!touching)
-            break;
+            break; /* nothing holds it: lost (it flies) */
         body_start s;
         body_save(w, &s);
         w->stats.settle_solves++;
-        if (!solve(w, 1, &s))
+        if (!solve(w, 1, &s)) {
+            res = -1;
             break;
+        }
         const dReal *v = dBodyGetLinearVel(w->body), *om = dBodyGetAngularVel(w->body);
         double moved = (norm3(v) + norm3(om) * reach) * d->dt;
-        if (moved < KC_WORLD_SETTLE_TOL * MM)
+        if (moved < KC_WORLD_SETTLE_TOL * MM) {
+            res = 1;
             break;
+        }
         /* a body that slides on at the same pace solve after solve is not settling: the
          * contacts do not hold it (back to the step's start, for the real inertia) */
         slow = moved > SETTLE_STALL * last && lost(w, rest, 0.0) ? slow + 1 : 0;
-        if (slow >= 3) {
-            kc_world_set_dt(w, dt);
-            memcpy(w->tips, save, (size_t)n * sizeof *save);
-            return 0;
-        }
+        if (slow >= 3)
+            break;
         last = moved;
     }
-    kc_world_set_dt(w, dt);
-    if (it == KC_WORLD_SETTLE_MAX)
+    if (it == KC_WORLD_SETTLE_MAX) { /* still moving by more than the tolerance: counted and
+                                      * accepted (counted as lost, the cone's passes
+                                      * jittering at the edge of the cone near rest sent
+                                      * holding bodies into real-inertia slides) */
         w->stats.settle_unconverged++;
+        res = 1;
+    }
+    kc_world_set_dt(w, dt);
+    if (res <= 0) { /* lost or failed */
+        memcpy(w->tips, save, (size_t)n * sizeof *save);
+        for (int k = 0; k < n; k++)
+            w->tips[k].spec = 0; /* the real-inertia redo meets the wall step by step */
+        return res;
+    }
     /* the tips on the robot and their motion over the step as at its start (the step's
      * slip, from its start); the settled state's contact frames, depths, forces and friction
      * predictions */
@@ -1044,7 +1069,9 @@ int kc_world_step(kc_world *w)
          * redo the step with the real inertia, so the robot slides as a body of its mass
          * would. The free body is first brought to rest on its contacts (settle), which may
          * find it lost too. */
-        escaped = d->axis_joint ? lost(w, v_pred, vkin) : !settle(w, &s0, reach);
+        int rest = d->axis_joint ? !lost(w, v_pred, vkin) : settle(w, &s0, reach);
+        ok = rest >= 0;
+        escaped = rest == 0;
         if (escaped) {
             w->stats.escape_redos++;
             for (int k = 0; k < d->n_tips; k++) { /* the cone's predictions, not the lost passes' */
