@@ -373,6 +373,14 @@ static void test_trust(void)
     CHECK(run(e, 5, NULL, &r) == KC_OK);
     CHECK(has_warning(&r, "no stretch jump"));
     kc_run_free(&r);
+    /* the free body says so, whole (a warning too long for its record is cut and marked) */
+    const char *fb[] = {"drive.cycles=1", "robot.support=free"};
+    CHECK(run(fb, 2, NULL, &r) == KC_OK);
+    CHECK(has_warning(&r, "robot.support = \"free\" is experimental") &&
+          has_warning(&r, "allowed: robot.support = \"axis\")"));
+    for (int k = 0; k < r.n_warnings; k++)
+        CHECK(!strstr(r.warnings[k], "[...]"));
+    kc_run_free(&r);
     /* a vertical pipe with too little friction: the robot falls (dynamic mode), and the
      * gait, beyond anything the shape change gives (bound: drive range + tip swing, one hold
      * per group), is flagged */

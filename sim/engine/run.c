@@ -637,6 +637,7 @@ typedef struct lane {
     int phases_seen;      /* bit p: a step of phase p (I..IV) was taken */
     double cap_time, cap_sum; /* s, N s: time some group held, its friction capacity mu N */
     long escapes;         /* ode: quasi-static steps redone with the real inertia (world.h) */
+    long unsettled;       /* ode, free body: steps not at rest after KC_WORLD_SETTLE_MAX solves */
     double rel_min[KC_CHAIN_MAX], rel_max[KC_CHAIN_MAX]; /* mm, x_head - x_tip per group */
     int last_holder;      /* the last group that held (-1: none yet) */
     long holder_changes;  /* changes from one holding group to another */
@@ -951,6 +952,7 @@ static int run_lane(const setup *s, int ode, const kc_observer *obs, int n_obs,
         kc_world_stats ws;
         kc_world_get_stats(ln->e.w, &ws);
         ln->escapes = ws.escape_redos;
+        ln->unsettled = ws.settle_unconverged;
     }
     kc_world_destroy(ln->e.w);
     if (cache && !st && kc_drive_get_stats(&ln->drv).from_start && kc_drive_replaying(&ln->drv)) {
@@ -970,7 +972,10 @@ static void warn(kc_run_result *r, const char *fmt, ...)
     if (r->n_warnings >= KC_RUN_MAX_WARNINGS)
         return;
     va_start(ap, fmt);
-    vsnprintf(r->warnings[r->n_warnings++], sizeof r->warnings[0], fmt, ap);
+    char *w = r->warnings[r->n_warnings++];
+    size_t n = sizeof r->warnings[0];
+    if (vsnprintf(w, n, fmt, ap) >= (int)n) /* too long for its record: cut, and say so */
+        memcpy(w + n - sizeof " [...]", " [...]", sizeof " [...]");
     va_end(ap);
 }
 
@@ -1011,12 +1016,12 @@ static void trust_checks(const setup *s, const lane *ln, kc_run_result *r)
                     "drive.lt_min below and drive.lt_max above the jumps)",
                  s->lt_min, s->lt_max, p == 1 ? "stretch" : "compress");
     if (r->ode && sc->robot_support == KC_SUPPORT_FREE)
-        warn(r, "robot.support = \"free\" is experimental: the robot is one rigid body (the "
-                "origami's bending is not modelled), its weight rests on the anchors and the "
-                "plate rims, which it sags onto (prototype: 8.9 mm; with the pyramid the gait "
-                "settles at about +0.5 or -15 mm per cycle as drive.dt decides, with the cone "
-                "at about -15 mm; README \"Known limitations\"; allowed: robot.support = "
-                "\"axis\")");
+        warn(r, "robot.support = \"free\" is experimental: one rigid body sagging onto its "
+                "rims (prototype 8.9 mm); with the pyramid the gait depends on drive.dt (+0.5 or "
+                "-15 mm per cycle), with the cone about -15; %ld steps redone with real inertia, "
+                "%ld not at rest (README \"Known limitations\"; allowed: robot.support = "
+                "\"axis\")",
+             ln[1].escapes, ln[1].unsettled);
     else if (r->ode && sc->dynamics == KC_DYNAMICS_QUASI_STATIC && ln[1].escapes > 0)
         warn(r, "the anchors could not hold the load in %ld time steps: there the robot slid "
                 "as a body of its mass on the axis support, which carries its weight without "
