@@ -503,6 +503,28 @@ static void tip_pose(const kc_world *w, dReal x[3], dReal R[12])
     memcpy(R, Rx, sizeof Rx);
 }
 
+/* m/s: the world velocity of tip t's material point, the body moving at v, om (lever and
+ * vel_world from tip_place). */
+static void point_velocity(const tip *t, const dReal *v, const dReal *om, double out[3])
+{
+    cross3(out, om, t->lever);
+    for (int i = 0; i < 3; i++)
+        out[i] += v[i] + t->vel_world[i];
+}
+
+/* m: tip t at the step's end (pos + dt vel on the robot) carried by the pose x, R, relative to
+ * the pipe's axis point: out[0] along the axis (without x[0]), out[1], out[2] across. */
+static void point_at_end(const kc_world *w, const tip *t, const dReal *x, const dReal *R,
+                         double out[3])
+{
+    double q[3];
+    for (int i = 0; i < 3; i++)
+        q[i] = t->pos[i] + w->def.dt * t->vel[i];
+    rotate(out, R, q);
+    out[1] += x[1];
+    out[2] += x[2];
+}
+
 /* Tip t at the start of the step: its point, lever and relative velocity in the world, the
  * contact frame there, and (cone) the first friction direction predicted from the last step. */
 static void tip_place(const kc_world *w, tip *t, const dReal *x, const dReal *R)
@@ -514,11 +536,9 @@ static void tip_place(const kc_world *w, tip *t, const dReal *x, const dReal *R)
         t->pw[i] = x[i] + t->lever[i];
     double rho = hypot(t->pw[1], t->pw[2]);
     t->depth = rho - w->def.pipe_radius * MM + t->preload;
-    double q[3], pe[3];
-    for (int i = 0; i < 3; i++)
-        q[i] = t->pos[i] + w->def.dt * t->vel[i];
-    rotate(pe, R, q);
-    t->depth_end = hypot(x[1] + pe[1], x[2] + pe[2]) - w->def.pipe_radius * MM + t->preload;
+    double pe[3];
+    point_at_end(w, t, x, R, pe);
+    t->depth_end = hypot(pe[1], pe[2]) - w->def.pipe_radius * MM + t->preload;
     t->radial = rho > 0;
     t->spec = 0;
     if (t->radial) {
@@ -599,14 +619,12 @@ static void tip_contact(kc_world *w, tip *t)
 static void tip_result(kc_world *w, tip *t, const dReal *v, const dReal *om, const dReal *x,
                        const dReal *R)
 {
-    double p[3], vp[3], q[3];
+    double p[3], vp[3];
     t->st.depth = t->depth / MM;
     memset(t->slip_t, 0, sizeof t->slip_t);
     memset(t->force_t, 0, sizeof t->force_t);
     if (t->radial) {
-        cross3(vp, om, t->lever);
-        for (int i = 0; i < 3; i++)
-            vp[i] += v[i] + t->vel_world[i];
+        point_velocity(t, v, om, vp);
         t->st.slip_axial = vp[0] / MM;
         t->st.slip_circ = dot3(vp, t->et) / MM;
         double vn = dot3(vp, t->n);
@@ -623,11 +641,10 @@ static void tip_result(kc_world *w, tip *t, const dReal *v, const dReal *om, con
             t->st.friction_circ = dot3(f, t->et);
         }
     }
+    point_at_end(w, t, x, R, p);
+    p[0] += x[0] + w->x_shift;
     for (int i = 0; i < 3; i++)
-        q[i] = t->pos[i] + w->def.dt * t->vel[i];
-    rotate(p, R, q);
-    for (int i = 0; i < 3; i++)
-        t->st.pos_world[i] = (x[i] + (i == 0 ? w->x_shift : 0.0) + p[i]) / MM;
+        t->st.pos_world[i] = p[i] / MM;
 }
 
 static void body_save(const kc_world *w, body_start *s)
@@ -710,9 +727,7 @@ static int cone_check(kc_world *w)
             continue;
         const dReal *f = t->fb.f1;
         double fn = dot3(f, t->n), ft[3], sv[3], st[3];
-        cross3(sv, om, t->lever);
-        for (int i = 0; i < 3; i++)
-            sv[i] += v[i] + t->vel_world[i];
+        point_velocity(t, v, om, sv);
         double sn = dot3(sv, t->n);
         for (int i = 0; i < 3; i++) {
             ft[i] = f[i] - fn * t->n[i];
@@ -766,11 +781,9 @@ static int spec_check(kc_world *w)
         tip *t = &w->tips[k];
         if (t->spec || !t->radial || t->depth > 0)
             continue;
-        double q[3], p[3];
-        for (int i = 0; i < 3; i++)
-            q[i] = t->pos[i] + w->def.dt * t->vel[i];
-        rotate(p, R, q);
-        if (hypot(x[1] + p[1], x[2] + p[2]) - w->def.pipe_radius * MM + t->preload > SPEC_TOL) {
+        double p[3];
+        point_at_end(w, t, x, R, p);
+        if (hypot(p[1], p[2]) - w->def.pipe_radius * MM + t->preload > SPEC_TOL) {
             t->spec = 1;
             n++;
         }
@@ -836,9 +849,7 @@ static int lost(const kc_world *w, const double v_pred[2], double vkin)
             double vp[3];
             if (!(t->depth > 0 && t->radial))
                 continue;
-            cross3(vp, om, t->lever);
-            for (int i = 0; i < 3; i++)
-                vp[i] += v[i] + t->vel_world[i];
+            point_velocity(t, v, om, vp);
             sa += vp[0];
             sc += dot3(vp, t->et);
             n++;
