@@ -112,7 +112,8 @@ typedef struct {
 typedef struct {
     int direction;
     double lt_start, lt_end;    /* mm */
-    int n_samples, cap;
+    int n_samples;
+    long cap;                   /* samples allocated (model/grow.h) */
     kc_sample *samples;         /* in path order; jumps appear as before/after pairs */
     int n_jumps;
     kc_jump jumps[KC_MAX_JUMPS];

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "model/chain_impl.h"
+#include "model/grow.h"
 #include "model/gsl_quiet.h"
 
 /* Tolerances of the paths (lengths in mm). */
@@ -29,14 +30,10 @@
 
 int kci_path_push(kc_path *p, const kc_chain *c, const kc_sample *s)
 {
-    if (p->n_samples == p->cap) {
-        int cap = p->cap ? 2 * p->cap : PATH_CAP0;
-        kc_sample *n = realloc(p->samples, (size_t)cap * sizeof *n);
-        if (!n)
-            return KC_ENOMEM;
-        p->samples = n;
-        p->cap = cap;
-    }
+    kc_sample *n = kc_grow(p->samples, &p->cap, p->n_samples + 1, sizeof *n, PATH_CAP0);
+    if (!n)
+        return KC_ENOMEM;
+    p->samples = n;
     kc_sample q = *s;
     double r;
     kc_state_check(c, &q, &r);
@@ -226,5 +223,6 @@ void kc_path_free(kc_path *p)
 {
     free(p->samples);
     p->samples = NULL;
-    p->n_samples = p->cap = 0;
+    p->n_samples = 0;
+    p->cap = 0;
 }

@@ -7,20 +7,17 @@
 #include <string.h>
 #include <strings.h>
 
+#include "model/grow.h"
 #include "model/status.h"
 
 /* ---- frames */
 
 static int keep(kc_replay *rp, const kc_replay_frame *f)
 {
-    if (rp->n == rp->cap) {
-        long cap = rp->cap ? 2 * rp->cap : 1024;
-        kc_replay_frame *q = realloc(rp->f, (size_t)cap * sizeof *q);
-        if (!q)
-            return KC_ENOMEM;
-        rp->f = q;
-        rp->cap = cap;
-    }
+    kc_replay_frame *q = kc_grow(rp->f, &rp->cap, rp->n + 1, sizeof *q, 1024);
+    if (!q)
+        return KC_ENOMEM;
+    rp->f = q;
     rp->f[rp->n++] = *f;
     return KC_OK;
 }

@@ -19,6 +19,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "model/grow.h"
 #include "model/status.h"
 
 typedef struct {
@@ -92,19 +93,16 @@ static size_t vec3_accessor(json_t *acc, size_t bv, size_t off, int count, const
 /* index list of the primitives */
 typedef struct {
     uint32_t *i;
-    int n, cap;
+    int n;
+    long cap;
 } ilist;
 
 static int add(ilist *L, int v)
 {
-    if (L->n == L->cap) {
-        int cap = L->cap ? 2 * L->cap : 256;
-        uint32_t *q = realloc(L->i, (size_t)cap * sizeof *q);
-        if (!q)
-            return -1;
-        L->i = q;
-        L->cap = cap;
-    }
+    uint32_t *q = kc_grow(L->i, &L->cap, L->n + 1, sizeof *q, 256);
+    if (!q)
+        return -1;
+    L->i = q;
     L->i[L->n++] = (uint32_t)v;
     return 0;
 }

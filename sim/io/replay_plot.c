@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "model/cycle.h"
+#include "model/grow.h"
 #include "model/status.h"
 #include "sim/io/plot_draw.h"
 
@@ -28,7 +29,8 @@ typedef struct {
 typedef struct {
     double c[3], r[3], u[3], f[3]; /* camera position, right, up, forward */
     item *it;
-    int n, cap;
+    int n;
+    long cap;
 } canvas;
 
 static double dot3(const double *a, const double *b)
@@ -39,14 +41,10 @@ static double dot3(const double *a, const double *b)
 static int push(canvas *cv, const double (*p)[3], int n, const double rgb[3], int shade,
                 double bias)
 {
-    if (cv->n == cv->cap) {
-        int cap = cv->cap ? 2 * cv->cap : 1024;
-        item *q = realloc(cv->it, (size_t)cap * sizeof *q);
-        if (!q)
-            return KC_ENOMEM;
-        cv->it = q;
-        cv->cap = cap;
-    }
+    item *q = kc_grow(cv->it, &cv->cap, cv->n + 1, sizeof *q, 1024);
+    if (!q)
+        return KC_ENOMEM;
+    cv->it = q;
     item *it = &cv->it[cv->n];
     double depth = 0.0, k = 1.0;
     for (int i = 0; i < n; i++) {
