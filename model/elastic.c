@@ -394,24 +394,40 @@ static void start_shape(const chain2d *c, double *th)
         th[i] = th[0] + best_tau * i / n;
 }
 
-/* One evaluation: energy, gradient, Hessian (unfactored) and the face quantities. */
+/* One evaluation: energy, gradient, Hessian (unfactored) and the face quantities. The arrays
+ * live in the caller's workspace, sized for the chain's n links (evalst_bind): sized for
+ * KC_ELASTIC_MAX_LINKS on the stack they made each solve's frame 100 kB, and the stack pages
+ * a table build touched, as its bisection's depth moved them, cost more than the solves'
+ * arithmetic (a first touch of a page is a fault: README "Start-up time"). */
 typedef struct {
-    double U, g[KC_ELASTIC_MAX_LINKS + 1], H[KC_ELASTIC_MAX_LINKS * KC_ELASTIC_MAX_LINKS];
-    double F[6], pq[2], dp[KC_ELASTIC_MAX_LINKS + 1], dq[KC_ELASTIC_MAX_LINKS + 1];
+    double U, F[6], pq[2];
+    double *g, *dp, *dq; /* [0..n] */
+    double *H;           /* n x n, row-major */
 } evalst;
 
-/* *d = *s for a chain of n links: only the entries in use (a whole evalst is 33 kB, its
- * Hessian sized for KC_ELASTIC_MAX_LINKS; copied whole it was 14 % of `crawl path`). */
+static size_t evalst_doubles(int n)
+{
+    return 3 * (size_t)(n + 1) + (size_t)n * (size_t)n;
+}
+
+/* e's arrays at buf (evalst_doubles(n) of them); returns the first double after them. */
+static double *evalst_bind(evalst *e, double *buf, int n)
+{
+    size_t m = (size_t)n + 1;
+    e->g = buf;
+    e->dp = buf + m;
+    e->dq = buf + 2 * m;
+    e->H = buf + 3 * m;
+    return buf + evalst_doubles(n);
+}
+
+/* *d = *s for a chain of n links. */
 static void evalst_copy(evalst *d, const evalst *s, int n)
 {
-    size_t nn = sizeof(double), m = (size_t)n + 1;
     d->U = s->U;
-    memcpy(d->g, s->g, m * nn);
-    memcpy(d->H, s->H, (size_t)(n * n) * nn);
     memcpy(d->F, s->F, sizeof d->F);
     memcpy(d->pq, s->pq, sizeof d->pq);
-    memcpy(d->dp, s->dp, m * nn);
-    memcpy(d->dq, s->dq, m * nn);
+    memcpy(d->g, s->g, evalst_doubles(n) * sizeof(double)); /* g, dp, dq and H, contiguous */
 }
 
 static double eval(const chain2d *c, const double *th, evalst *e)
@@ -420,12 +436,13 @@ static double eval(const chain2d *c, const double *th, evalst *e)
 }
 
 /* Newton with backtracking from th (th[0] fixed). On success *out holds the evaluation at
- * the minimum and L the Cholesky factor of its Hessian. Returns the iterations, or -1. */
-static int solve(const chain2d *c, double *th, evalst *out, double *L)
+ * the minimum and L the Cholesky factor of its Hessian; other is scratch (bound like out).
+ * Returns the iterations, or -1. */
+static int solve(const chain2d *c, double *th, evalst *out, evalst *other, double *L)
 {
     int n = c->n;
     static const size_t nn = sizeof(double);
-    evalst other, *cur = out, *tmp = &other;
+    evalst *cur = out, *tmp = other;
     double step[KC_ELASTIC_MAX_LINKS], trial[KC_ELASTIC_MAX_LINKS + 1];
     double scale = c->kb + c->Kf / c->T;
     int final = 0;
@@ -592,9 +609,10 @@ int kc_elastic_tip_at(const kc_segment *s, const kc_anchor_params *a, const kc_e
  * normal, deflection, tip_rotation, foam_compression, contact_length, energy, sheet_tip,
  * sheet_radius; one-sided where a field has a kink) from the shape's sensitivity
  * dth/dl = -H^-1 (d grad / d psi0) psi0'. pq (NULL allowed) gets the face strains p, q. */
-static int tip_eval(const kc_segment *s, const kc_anchor_params *a, const kc_elastic_params *e,
-                    int k, double l, double pipe_radius, kc_elastic_warm *warm, kc_elastic_tip *out,
-                    kc_elastic_tip *d, double *pqo)
+static int tip_eval_in(const kc_segment *s, const kc_anchor_params *a,
+                       const kc_elastic_params *e, int k, double l, double pipe_radius,
+                       kc_elastic_warm *warm, kc_elastic_tip *out, kc_elastic_tip *d, double *pqo,
+                       double *ws)
 {
     memset(out, 0, sizeof *out);
     if (d)
@@ -627,24 +645,25 @@ static int tip_eval(const kc_segment *s, const kc_anchor_params *a, const kc_ela
         return KC_OK;
     }
     out->touching = 1;
-    double th[KC_ELASTIC_MAX_LINKS + 1], H[KC_ELASTIC_MAX_LINKS * KC_ELASTIC_MAX_LINKS];
-    evalst ev;
+    double th[KC_ELASTIC_MAX_LINKS + 1];
+    evalst ev, other;
+    double *H = evalst_bind(&other, evalst_bind(&ev, ws, n), n); /* n x n */
     th[0] = psi;
     int it = -1;
     if (warm && warm->n == n && warm->slope) { /* the previous shape carried along its slope */
         double dl = l - warm->l;
         for (int i = 1; i <= n; i++)
             th[i] = psi + warm->rel[i] + warm->drel[i] * dl;
-        it = solve(&c, th, &ev, H); /* fails at once, th untouched, where it is infeasible */
+        it = solve(&c, th, &ev, &other, H); /* fails at once, th untouched, where it is infeasible */
     }
     if (it < 0 && warm && warm->n == n) { /* the previous shape, turned with the clamp */
         for (int i = 1; i <= n; i++)
             th[i] = psi + warm->rel[i];
-        it = solve(&c, th, &ev, H);
+        it = solve(&c, th, &ev, &other, H);
     }
     if (it < 0) {
         start_shape(&c, th);
-        it = solve(&c, th, &ev, H);
+        it = solve(&c, th, &ev, &other, H);
     }
     if (it < 0)
         return KC_ENOCONV;
@@ -755,6 +774,23 @@ static int tip_eval(const kc_segment *s, const kc_anchor_params *a, const kc_ela
     d->energy = out->force;
     d->force = out->stiffness;
     return KC_OK;
+}
+
+/* tip_eval_in with its workspace (evalst_bind: two evaluations and a factor, ~2 kB for the
+ * default 8 links). */
+static int tip_eval(const kc_segment *s, const kc_anchor_params *a, const kc_elastic_params *e,
+                    int k, double l, double pipe_radius, kc_elastic_warm *warm, kc_elastic_tip *out,
+                    kc_elastic_tip *d, double *pqo)
+{
+    int n = e ? e->links : 4;
+    if (n < 1 || n > KC_ELASTIC_MAX_LINKS) /* kc_elastic_check names it */
+        n = KC_ELASTIC_MAX_LINKS;
+    double *ws = malloc((2 * evalst_doubles(n) + (size_t)n * (size_t)n) * sizeof *ws);
+    if (!ws)
+        return KC_ENOMEM;
+    int st = tip_eval_in(s, a, e, k, l, pipe_radius, warm, out, d, pqo, ws);
+    free(ws);
+    return st;
 }
 
 int kc_elastic_tip_warm(const kc_segment *s, const kc_anchor_params *a, const kc_elastic_params *e,

@@ -58,7 +58,8 @@
  *    more interference than foam) gives KC_ENOCONV.
  *  - Solver: Newton on the link angles from the least-energy circular arc, with
  *    backtracking that keeps every foam strain below 1; about 5 us per tip state (8
- *    springs), 3 us with a warm start. Stack: about 100 kB per call.
+ *    springs), 3 us with a warm start. Stack: about 5 kB per call (the Newton workspace,
+ *    ~2 kB for 8 springs, is allocated).
  *  - All anchors of a segment are alike by symmetry: the segment's energy is count times
  *    one tip's (kc_elastic_energy). */
 #ifndef KC_ELASTIC_H

@@ -1,7 +1,8 @@
 /* Benchmark of the start-up of the `crawl` tool against a bare C program (README "Start-up
  * time").
  *
- *   bench_startup [--crawl BINARY] [--bare BINARY] [--reps N] [--out FILE.csv]
+ *   bench_startup [--crawl BINARY] [--bare BINARY] [--against BINARY] [--reps N]
+ *                 [--out FILE.csv]
  *
  * Run from the source root (the commands read scenes/prototype.cfg). Cases, each a whole
  * process (posix_spawn to waitpid, CLOCK_MONOTONIC; stdout and stderr on /dev/null):
@@ -10,6 +11,8 @@
  *   help      crawl --help
  *   version   crawl --version
  *   path      crawl path scenes/prototype.cfg --json (the issue's target: within 2.5 x bare)
+ *   against   the same with --against BINARY (another build of crawl), when given: a change
+ *             measured side by side with what it changes, in the same rounds
  * Paired: every round runs each case once, in an order rotated from round to round, and the
  * ratio of each case to the bare run of the same round is taken; reported are the medians of
  * the times and of those ratios over N rounds (--reps, default 300) after 10 untimed ones.
@@ -37,8 +40,8 @@
 extern char **environ;
 
 enum { EXIT_OK = 0, EXIT_FAILED = 1, EXIT_USAGE = 2, EXIT_IO = 3 };
-enum { BARE, HELP, VERSION, PATH, N_CASES };
-static const char *const case_name[N_CASES] = {"bare", "help", "version", "path"};
+enum { BARE, HELP, VERSION, PATH, AGAINST, N_CASES };
+static const char *const case_name[N_CASES] = {"bare", "help", "version", "path", "against"};
 
 static double now(void)
 {
@@ -93,7 +96,7 @@ static void beside_me(char *out, size_t n, const char *name)
 
 int main(int argc, char **argv)
 {
-    char crawl[4096], bare[4096];
+    char crawl[4096], bare[4096], against[4096] = "";
     const char *out = "bench_startup.csv";
     int reps = 300;
     beside_me(crawl, sizeof crawl, "crawl");
@@ -104,13 +107,16 @@ int main(int argc, char **argv)
             snprintf(crawl, sizeof crawl, "%s", argv[++i]);
         else if (!strcmp(argv[i], "--bare") && more)
             snprintf(bare, sizeof bare, "%s", argv[++i]);
+        else if (!strcmp(argv[i], "--against") && more)
+            snprintf(against, sizeof against, "%s", argv[++i]);
         else if (!strcmp(argv[i], "--out") && more)
             out = argv[++i];
         else if (!strcmp(argv[i], "--reps") && more && (reps = atoi(argv[++i])) > 0)
             continue;
         else {
-            fprintf(stderr, "usage: bench_startup [--crawl BINARY] [--bare BINARY] [--reps N] "
-                            "[--out FILE.csv]\n(N > 0; run from the source root)\n");
+            fprintf(stderr, "usage: bench_startup [--crawl BINARY] [--bare BINARY] "
+                            "[--against BINARY] [--reps N] [--out FILE.csv]\n(N > 0; run from "
+                            "the source root)\n");
             return EXIT_USAGE;
         }
     }
@@ -119,7 +125,8 @@ int main(int argc, char **argv)
     char *cmds[N_CASES][5] = {{bare, NULL},
                               {crawl, help, NULL},
                               {crawl, version, NULL},
-                              {crawl, path_cmd, scene, json, NULL}};
+                              {crawl, path_cmd, scene, json, NULL},
+                              {against, path_cmd, scene, json, NULL}};
     double *t[N_CASES], *ratio[N_CASES];
     for (int c = 0; c < N_CASES; c++) {
         t[c] = malloc((size_t)reps * sizeof **t);
@@ -133,13 +140,14 @@ int main(int argc, char **argv)
      * bare and path must run */
     int on[N_CASES];
     for (int c = 0; c < N_CASES; c++) {
-        on[c] = time_one(cmds[c]) >= 0;
-        if (!on[c])
+        on[c] = (c != AGAINST || against[0]) && time_one(cmds[c]) >= 0;
+        if (!on[c] && (c != AGAINST || against[0]))
             fprintf(stderr, "bench_startup: %s %s failed: %s\n", cmds[c][0],
                     cmds[c][1] ? cmds[c][1] : "",
-                    c == BARE || c == PATH ? "stopped (run from the source root)" : "left out");
+                    c == BARE || c == PATH || c == AGAINST ? "stopped (run from the source root)"
+                                                           : "left out");
     }
-    if (!on[BARE] || !on[PATH])
+    if (!on[BARE] || !on[PATH] || (against[0] && !on[AGAINST]))
         return EXIT_FAILED;
     for (int r = -10; r < reps; r++) {
         double round[N_CASES] = {0};
