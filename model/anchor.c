@@ -43,8 +43,11 @@ void kc_segment_vertex(const kc_segment *s, int top, int j, double l, double v[3
     v[2] = z;
 }
 
-void kc_anchor_frame(const kc_segment *s, const kc_anchor_params *a, int k, double l,
-                     double M[3], double e[3], double sd[3], double nd[3])
+/* The bend-free part of the frame: M, e as kc_anchor_frame, u the facet's direction away
+ * from its apex (normal to the hinge), m = e x u turned to the sheet's side; the bend turns
+ * the sheet from u towards m (anchor_sheet). */
+static void anchor_hinge(const kc_segment *s, const kc_anchor_params *a, int k, double l,
+                         double M[3], double e[3], double u[3], double m[3])
 {
     int N = s->p.N, j = a->count > 0 ? k * N / a->count : 0;
     double E0[3], E1[3], A[3];
@@ -57,7 +60,7 @@ void kc_anchor_frame(const kc_segment *s, const kc_anchor_params *a, int k, doub
         kc_segment_vertex(s, 0, j + 1, l, E1);
         kc_segment_vertex(s, 1, j + 1, l, A);
     }
-    double MA[3], u[3], m[3];
+    double MA[3];
     sub(E1, E0, e);
     unit(e);
     for (int i = 0; i < 3; i++)
@@ -71,9 +74,46 @@ void kc_anchor_frame(const kc_segment *s, const kc_anchor_params *a, int k, doub
     if (m[2] * (a->top ? 1.0 : -1.0) < 0.0)
         for (int i = 0; i < 3; i++)
             m[i] = -m[i];
+}
+
+/* The sheet's direction sd at the bend and the foam's normal nd. */
+static void anchor_sheet(double bend, const double e[3], const double u[3], const double m[3],
+                         double sd[3], double nd[3])
+{
     for (int i = 0; i < 3; i++)
-        sd[i] = cos(a->bend) * u[i] + sin(a->bend) * m[i];
+        sd[i] = cos(bend) * u[i] + sin(bend) * m[i];
     cross(e, sd, nd);
+}
+
+void kc_anchor_frame(const kc_segment *s, const kc_anchor_params *a, int k, double l,
+                     double M[3], double e[3], double sd[3], double nd[3])
+{
+    double u[3], m[3];
+    anchor_hinge(s, a, k, l, M, e, u, m);
+    anchor_sheet(a->bend, e, u, m, sd, nd);
+}
+
+/* The foam's corner c (0..3) along the hinge direction: its distance along the sheet and
+ * along nd. */
+static void foam_corner(const kc_anchor_params *a, int c, double *along, double *normal)
+{
+    *along = a->sheet_length + ((c & 1) ? a->foam_length : 0.0);
+    *normal = ((c & 2) ? 0.5 : -0.5) * a->foam_thick;
+}
+
+/* The radius of the outermost of corner edge c's two ends (+-W/2 along e). */
+static double corner_radius(const kc_anchor_params *a, const double M[3], const double e[3],
+                            const double sd[3], const double nd[3], int c)
+{
+    double along, normal, rmax = 0.0;
+    foam_corner(a, c, &along, &normal);
+    for (int side = -1; side <= 1; side += 2) {
+        double p[3];
+        for (int i = 0; i < 3; i++)
+            p[i] = M[i] + along * sd[i] + side * 0.5 * a->foam_width * e[i] + normal * nd[i];
+        rmax = fmax(rmax, hypot(p[0], p[1]));
+    }
+    return rmax;
 }
 
 void kc_anchor_tip_at(const kc_segment *s, const kc_anchor_params *a, int k, double l,
@@ -86,14 +126,8 @@ void kc_anchor_tip_at(const kc_segment *s, const kc_anchor_params *a, int k, dou
      * corner alone would flip between the two ends of a nearly axial edge) */
     tip->radius = -1.0;
     for (int c = 0; c < 4; c++) {
-        double along = a->sheet_length + ((c & 1) ? a->foam_length : 0.0);
-        double normal = ((c & 2) ? 0.5 : -0.5) * a->foam_thick, mid[3], rmax = 0.0;
-        for (int side = -1; side <= 1; side += 2) {
-            double p[3];
-            for (int i = 0; i < 3; i++)
-                p[i] = M[i] + along * sd[i] + side * 0.5 * a->foam_width * e[i] + normal * nd[i];
-            rmax = fmax(rmax, hypot(p[0], p[1]));
-        }
+        double along, normal, mid[3], rmax = corner_radius(a, M, e, sd, nd, c);
+        foam_corner(a, c, &along, &normal);
         for (int i = 0; i < 3; i++)
             mid[i] = M[i] + along * sd[i] + normal * nd[i];
         if (rmax > tip->radius) {
@@ -117,24 +151,31 @@ double kc_anchor_radius(const kc_segment *s, const kc_anchor_params *a, double l
     return t.radius;
 }
 
+/* The design's function of the bend: kc_anchor_radius at the cut-off minus the target, with
+ * the hinge's frame (which the bend does not change) computed once. */
 typedef struct {
-    const kc_segment *s;
-    kc_anchor_params a;
-    double l, target;
+    const kc_anchor_params *a;
+    double M[3], e[3], u[3], m[3];
+    double target;
 } design_ctx;
 
 static double design_fn(double bend, void *v)
 {
     design_ctx *d = v;
-    d->a.bend = bend;
-    return kc_anchor_radius(d->s, &d->a, d->l) - d->target;
+    double sd[3], nd[3], r = -1.0;
+    anchor_sheet(bend, d->e, d->u, d->m, sd, nd);
+    for (int c = 0; c < 4; c++)
+        r = fmax(r, corner_radius(d->a, d->M, d->e, sd, nd, c));
+    return r - d->target;
 }
 
 int kc_anchor_design(const kc_segment *s, const kc_anchor_params *a, double cutoff,
                      double pipe_radius, double *bend)
 {
-    design_ctx d = {s, *a, cutoff, pipe_radius};
-    d.a.count = a->count > 0 ? a->count : 1;
+    kc_anchor_params one = *a;
+    one.count = a->count > 0 ? a->count : 1;
+    design_ctx d = {.a = &one, .target = pipe_radius};
+    anchor_hinge(s, &one, 0, cutoff, d.M, d.e, d.u, d.m);
     const int M = 180;
     double lo = -M_PI / 2, f0 = design_fn(lo, &d);
     /* scan for the first crossing (the radius need not be monotonic in the bend) */
