@@ -62,12 +62,8 @@ set(KC_MODEL_SOURCES model/status.c model/gsl_quiet.c model/roots.c model/kresli
 #                        plots (PLplot: sim/io/plot.c, in kc_plot and the plot module only)
 #   study  (sim/study/)  sweeps, comparisons with measured gaits, fits
 #   cli    (sim/cli/)    the `crawl` tool (and crawl-mpi: MPI)
-set(KC_ENGINE_SOURCES sim/engine/def.c sim/engine/schema.c sim/engine/limits.c sim/engine/profile.c sim/engine/error.c sim/engine/anchors.c sim/engine/landscape.c sim/engine/paths.c
+set(KC_ENGINE_SOURCES sim/engine/def.c sim/engine/schema.c sim/engine/limits.c sim/engine/profile.c sim/engine/error.c sim/engine/anchors.c sim/engine/landscape.c sim/engine/paths.c sim/engine/world.c
                       sim/engine/drive.c sim/engine/run.c)
-# The ODE world (the engine's only ODE code) is a library of its own, kc_world: the libraries
-# and the tests link it; `crawl` (property KC_WORLD_MODULE) does not, and loads it as the
-# module kcrawl_ode.so with its first world (sim/cli/world_module.h; README "Start-up time").
-set(KC_WORLD_SOURCES sim/engine/world.c)
 set(KC_IO_SOURCES sim/io/scene.c sim/io/trace.c sim/io/runs.c sim/io/output.c sim/io/report.c sim/io/provenance.c sim/io/measured.c)
 
 # The 3D replay (crawl run --animate, sim/io/replay*.c): its page inlines three.js from the npm
@@ -108,7 +104,7 @@ set(KC_STUDY_SOURCES sim/study/sweep.c sim/study/compare.c sim/study/fit.c
 # (sim/cli/plot_module.h; README "Start-up time").
 set(KC_PLOT_SOURCES sim/io/plot.c sim/study/sweep_plot.c sim/io/replay_plot.c)
 # crawl: no MPI (under an MPI launcher `crawl sweep` hands over to crawl-mpi, sim/cli/sweep_mpi.h)
-set(KC_CLI_SOURCES sim/cli/crawl.c sim/cli/companion.c sim/cli/plot_load.c sim/cli/world_load.c)
+set(KC_CLI_SOURCES sim/cli/crawl.c sim/cli/companion.c sim/cli/plot_load.c)
 
 # Static dependencies (README "Start-up time"): a target with the property KC_STATIC_DEPS set
 # (the `crawl` tools) links Debian's archives of GSL, ODE, libconfig, jansson, libcsv and nettle;
@@ -171,13 +167,9 @@ function(kc_add_libs suffix)
   target_compile_options(kc_model${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
   target_link_libraries(kc_model${suffix} PUBLIC ${KC_GSL} m)
   target_link_options(kc_model${suffix} INTERFACE ${ARGN})
-  add_library(kc_world${suffix} STATIC ${KC_WORLD_SOURCES})
-  target_compile_options(kc_world${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
-  target_link_libraries(kc_world${suffix} PUBLIC kc_model${suffix} ${KC_ODE})
   add_library(kc_engine${suffix} STATIC ${KC_ENGINE_SOURCES})
   target_compile_options(kc_engine${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
-  target_link_libraries(kc_engine${suffix} PUBLIC kc_model${suffix}
-                        "$<$<NOT:$<BOOL:$<TARGET_PROPERTY:KC_WORLD_MODULE>>>:kc_world${suffix}>")
+  target_link_libraries(kc_engine${suffix} PUBLIC kc_model${suffix} ${KC_ODE})
   add_library(kc_io${suffix} STATIC ${KC_IO_SOURCES})
   add_dependencies(kc_io${suffix} kc_viewer)
   target_compile_options(kc_io${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
@@ -205,7 +197,6 @@ include(GNUInstallDirs)
 file(RELATIVE_PATH KC_COMPANION_LIBDIR ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR}/kcrawl)
 function(kc_add_crawl suffix)
   set(names -DKC_MPI_EXE="crawl-mpi${suffix}" -DKC_PLOT_MODULE_FILE="kcrawl_plot${suffix}.so"
-            -DKC_WORLD_MODULE_FILE="kcrawl_ode${suffix}.so"
             -DKC_COMPANION_LIBDIR="${KC_COMPANION_LIBDIR}/")
   add_executable(crawl${suffix} ${KC_CLI_SOURCES} sim/cli/sweep_serial.c)
   add_executable(crawl-mpi${suffix} ${KC_CLI_SOURCES} sim/cli/sweep_mpi.c)
@@ -216,14 +207,6 @@ function(kc_add_crawl suffix)
     target_link_libraries(${t} PRIVATE kc_sim${suffix} ${CMAKE_DL_LIBS})
     target_link_options(${t} PRIVATE -Wl,--export-dynamic-symbol=kc_*)
   endforeach()
-  # the world module: world.c with ODE (its archives for the tools, KC_STATIC_DEPS), nothing
-  # exported but its table (the archives' symbols hidden too)
-  add_library(kcrawl_ode${suffix} MODULE ${KC_WORLD_SOURCES} sim/cli/world_module.c)
-  set_target_properties(kcrawl_ode${suffix} PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden)
-  target_compile_options(kcrawl_ode${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
-  target_include_directories(kcrawl_ode${suffix} PRIVATE ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/include)
-  target_link_libraries(kcrawl_ode${suffix} PRIVATE ${KC_ODE} m)
-  target_link_options(kcrawl_ode${suffix} PRIVATE ${ARGN} -Wl,--exclude-libs,ALL -Wl,--no-undefined)
   add_library(kcrawl_plot${suffix} MODULE ${KC_PLOT_SOURCES} sim/cli/plot_module.c)
   set_target_properties(kcrawl_plot${suffix} PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden)
   target_compile_options(kcrawl_plot${suffix} PRIVATE ${KC_WARNINGS} ${ARGN})
@@ -232,8 +215,7 @@ function(kc_add_crawl suffix)
                              $<TARGET_PROPERTY:PkgConfig::ODE,INTERFACE_INCLUDE_DIRECTORIES>)
   target_link_libraries(kcrawl_plot${suffix} PRIVATE PkgConfig::PLPLOT)
   target_link_options(kcrawl_plot${suffix} PRIVATE ${ARGN})
-  set_target_properties(crawl${suffix} crawl-mpi${suffix} PROPERTIES KC_WORLD_MODULE ON)
-  add_dependencies(crawl${suffix} kcrawl_plot${suffix} kcrawl_ode${suffix} crawl-mpi${suffix})
+  add_dependencies(crawl${suffix} kcrawl_plot${suffix} crawl-mpi${suffix})
 endfunction()
 
 kc_add_libs("")
@@ -258,7 +240,7 @@ endif()
 # tool and the Python module (P/lib/python3/dist-packages).
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-set_target_properties(kc_model kc_world kc_engine kc_io kc_study PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set_target_properties(kc_model kc_engine kc_io kc_study PROPERTIES POSITION_INDEPENDENT_CODE ON)
 configure_file(sim/kcrawl/kcrawl.h ${CMAKE_BINARY_DIR}/include/kcrawl/kcrawl.h COPYONLY)
 add_library(kcrawl SHARED sim/kcrawl/kcrawl.c)
 add_library(kcrawl::kcrawl ALIAS kcrawl)
@@ -294,7 +276,7 @@ install(FILES ${CMAKE_BINARY_DIR}/kcrawlConfig.cmake ${CMAKE_BINARY_DIR}/kcrawlC
         DESTINATION ${KC_CMAKE_DIR})
 install(FILES ${CMAKE_BINARY_DIR}/kcrawl.pc DESTINATION ${KC_PC_DIR})
 install(TARGETS crawl crawl-mpi RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(TARGETS kcrawl_plot kcrawl_ode LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/kcrawl) # found by crawl (sim/cli/companion.c)
+install(TARGETS kcrawl_plot LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/kcrawl) # found by crawl (sim/cli/companion.c)
 install(FILES sim/python/kcrawl/__init__.py sim/kcrawl/kcrawl.h ${CMAKE_BINARY_DIR}/python-install/_paths.py
         DESTINATION ${KC_PY_DIR}/kcrawl)
 # ---- end of the library block

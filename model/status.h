@@ -16,8 +16,7 @@
     X(KC_EIO, 8, "input/output error")                                                            \
     X(KC_ESCENE, 9, "invalid scene")                                                               \
     X(KC_EJUMPS, 10, "more jumps in one direction than a path records (KC_MAX_JUMPS = 16)")       \
-    X(KC_ELOAD, 11, "segment load not finite, or its force has more monotone pieces than tracked (KC_MAX_INTERVALS = 12)") \
-    X(KC_EMODULE, 12, "a part of the program could not be loaded (the ODE module: the message before names it)")
+    X(KC_ELOAD, 11, "segment load not finite, or its force has more monotone pieces than tracked (KC_MAX_INTERVALS = 12)")
 
 typedef enum {
 #define KC_STATUS_ENUM(name, code, text) name = code,

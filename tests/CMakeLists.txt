@@ -128,7 +128,7 @@ endif()
 # plot module needs PLplot and none of the layers' libraries (it uses the executable's).
 # With GCC also no libgomp and no libgcc_s (linked statically) and no PIE (an ELF of type
 # EXEC: no relative relocations at start-up).
-set(KC_NOT_LINKED gsl|gslcblas|ode|ccd|stdc[+][+]|config|jansson|csv|nettle|mpi|plplot|cairo)
+set(KC_NOT_LINKED gsl|gslcblas|ode|config|jansson|csv|nettle|mpi|plplot|cairo)
 set(KC_EXEC_TYPE "")
 if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
   string(APPEND KC_NOT_LINKED "|gomp|gcc_s")

@@ -734,27 +734,16 @@ check "crawl alone (no plot module beside it): path runs" is "$rc/$(jq -r .prove
 check "crawl alone: --plot exits 1" is "$rc" 1
 check "crawl alone: --plot names the module it looked for" grep -qE "the plot module: kcrawl_plot(_san)?\.so not found \(looked for $T/alone/kcrawl_plot" "$T/err"
 check "crawl alone: no plot written" [ ! -e "$T/alone.png" ]
-"$A" run "$PROTO" --cycles 1 --json >"$T/out" 2>"$T/err_ode"; rc=$?
-check "crawl alone: an ODE run exits 1" is "$rc" 1
-check "crawl alone: an ODE run names the world module it looked for" grep -qE "the ODE module, needed by the ode engine: kcrawl_ode(_san)?\.so not found \(looked for $T/alone/kcrawl_ode" "$T/err_ode"
-"$A" run "$PROTO" --cycles 1 --set 'engine="analytic"' --json >"$T/out" 2>"$T/err_ode"; rc=$?
-check "crawl alone: an analytic run needs no module" is "$rc/$(jq -r .engine "$T/out")" "0/analytic"
 # an installed layout: the module in the second place looked for (BINDIR/../LIBDIR/kcrawl)
 M=$(sed -n 's/.* and \([^ ]*kcrawl_plot[_a-z]*\.so\)) .*/\1/p' "$T/err")
 mkdir -p "$(dirname "$M")" && cp "$(dirname "$CRAWL")/$(basename "$M")" "$M"
 "$A" path "$PROTO" --plot "$T/alone.png" >"$T/out" 2>"$T/err"; rc=$?
 check "crawl with the module in its install place: --plot writes a PNG" is "$rc/$(head -c 4 "$T/alone.png" | od -An -c | tr -d ' ')" "0/211PNG"
-W=$(dirname "$M")/$(basename "$(ls "$(dirname "$CRAWL")"/kcrawl_ode*.so | grep -E "kcrawl_ode$(basename "$CRAWL" | sed -n 's/^crawl//p')\.so$")")
-cp "$(dirname "$CRAWL")/$(basename "$W")" "$W"
-"$A" run "$PROTO" --cycles 1 --json >"$T/alone_run.json" 2>"$T/err"; rc=$?
-check "crawl with the world module in its install place: the ODE run's gait is the build's" is "$rc/$(jq .gait.mean "$T/alone_run.json")" "0/$("$CRAWL" run "$PROTO" --cycles 1 --json | jq .gait.mean)"
 OMPI_COMM_WORLD_SIZE=1 "$A" sweep "$PROTO" --grid segments.1.lambda=0.55:0.65:2 >"$T/out" 2>"$T/err"; rc=$?
 check "crawl alone under an MPI launcher: sweep exits 1, names crawl-mpi" is "$rc/$(grep -cE 'started by an MPI launcher \(OMPI_COMM_WORLD_SIZE is set\), but the MPI build cannot be run: crawl-mpi(_san)? not found' "$T/err")" "1/1"
 check "PLplot not loaded without --plot" is "$(LD_DEBUG=files "$CRAWL" path "$PROTO" --json 2>&1 >/dev/null | grep -c 'file=libplplot')" 0
 check "PLplot loaded by --plot" [ "$(LD_DEBUG=files "$CRAWL" path "$PROTO" --plot "$T/ld.png" 2>&1 >/dev/null | grep -c 'file=libplplot')" -gt 0 ]
 check "MPI not loaded by crawl" is "$(LD_DEBUG=files "$CRAWL" path "$PROTO" --json 2>&1 >/dev/null | grep -c 'file=libmpi')" 0
-check "the world module (ODE) not loaded by crawl path" is "$(LD_DEBUG=files "$CRAWL" path "$PROTO" --json 2>&1 >/dev/null | grep -cE 'file=[^ ]*(kcrawl_ode|libccd|libode)')" 0
-check "the world module loaded by an ODE run" [ "$(LD_DEBUG=files "$CRAWL" run "$PROTO" --cycles 1 --json 2>&1 >/dev/null | grep -c 'file=[^ ]*kcrawl_ode')" -gt 0 ]
 
 # LICENSE and CITATION.cff
 check "LICENSE: the GPL version 3" grep -q '^ *GNU GENERAL PUBLIC LICENSE$' LICENSE

@@ -27,8 +27,8 @@
 /* Exit statuses: the one place they are defined (README and --help quote this table). */
 #define KC_EXIT_TABLE(X)                                                                           \
     X(EXIT_OK, 0, "success")                                                                       \
-    X(EXIT_SOLVER, 1, "the solver or an output file failed, or a companion is missing: the "      \
-                      "plot module, the ODE module or crawl-mpi (message on stderr)")            \
+    X(EXIT_SOLVER, 1, "the solver or an output file failed, or the plot module or crawl-mpi is "  \
+                      "missing (message on stderr)")                                             \
     X(EXIT_USAGE, 2, "bad command line or invalid scene (message names file, line and key)")
 
 enum {
