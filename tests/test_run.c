@@ -190,24 +190,69 @@ static void test_cache(void)
     kc_engine_destroy(cache);
 }
 
-/* Many ODE cycles: the per-cycle gait does not drift as the robot crawls away from the
- * origin (it did, by 2e-5 mm in 100 cycles, while the piston joint's anchor stayed behind). */
-static void test_ode_long(void)
+/* The spread of the per-cycle gait of 100 ODE cycles after the first (mm). */
+static double spread_100(const char *const *sets, int n)
 {
-    const char *s[] = {"drive.cycles=100", RIGID};
     kc_run_result r;
-    CHECK(run(s, 3, NULL, &r) == KC_OK);
     double lo = INFINITY, hi = -INFINITY;
+    CHECK(run(sets, n, NULL, &r) == KC_OK);
     for (int k = 1; k < r.n_cycles; k++) {
         lo = fmin(lo, r.cycle[k].gait);
         hi = fmax(hi, r.cycle[k].gait);
     }
-    printf("100 ode cycles: per-cycle gait spread %.3g mm, %ld ODE messages\n", hi - lo,
-           r.ode_messages);
-    CHECK(hi - lo < 2e-6);
+    printf("100 ode cycles (%s): per-cycle gait spread %.3g mm, %ld solves retried, %ld "
+           "degenerate steps taken\n", sets[n - 1], hi - lo, r.lcp_retries, r.ode_messages);
+    CHECK(r.n_cycles == 100 && r.ode_messages == 0);
     kc_run_free(&r);
+    return hi - lo;
 }
 
+/* Many ODE cycles: the per-cycle gait does not drift as the robot crawls away from the
+ * origin (it did, by 2e-5 mm in 100 cycles, while the piston joint's anchor stayed behind):
+ * measured with the pyramid and rigid anchors, whose cycles repeat to 1e-9 mm. The defaults
+ * (the cone, elastic anchors) repeat to 1e-8 mm. With rigid anchors the cone's cycles vary
+ * by 0.015 mm: the steps that ODE's solver found degenerate, solved again with more
+ * regularisation (world.c, RETRY_BOOST). */
+static void test_ode_long(void)
+{
+    const char *pyramid[] = {"drive.cycles=100", RIGID, "pipe.friction=pyramid"};
+    const char *defaults[] = {"drive.cycles=100", "pipe.friction=cone"};
+    const char *cone_rigid[] = {"drive.cycles=100", RIGID, "pipe.friction=cone"};
+    CHECK(spread_100(pyramid, 4) < 2e-6);
+    CHECK(spread_100(defaults, 2) < 1e-6);
+    CHECK(spread_100(cone_rigid, 4) < 0.05);
+}
+
+
+/* On the axis support the joint carries the weight's lateral part (world.h): in a level pipe
+ * the robot crawls the same with and without gravity, cycle by cycle, with both friction
+ * laws (applied to the body, the weight pressed the joint's compliant rows and the creep it
+ * caused moved the rigid anchors' gait by 0.0066 mm with the pyramid and by up to 0.35 mm per
+ * cycle with the cone); in an inclined pipe gravity's axial part still acts (beyond the
+ * friction angle, mu = 0.1 at 30 deg, the robot slides down). */
+static void test_axis_weight(void)
+{
+    for (int law = 0; law < 2; law++) {
+        const char *f = law ? "pipe.friction=pyramid" : "pipe.friction=cone";
+        const char *with[] = {"drive.cycles=12", RIGID, f};
+        const char *without[] = {"drive.cycles=12", RIGID, f, "gravity=0"};
+        const char *uphill[] = {"drive.cycles=2", RIGID, f, "pipe.incline=30", "pipe.mu=0.1"};
+        kc_run_result a, b, c;
+        CHECK(run(with, 4, NULL, &a) == KC_OK);
+        CHECK(run(without, 5, NULL, &b) == KC_OK);
+        CHECK(run(uphill, 6, NULL, &c) == KC_OK);
+        double d = 0.0;
+        for (int k = 0; k < a.n_cycles && k < b.n_cycles; k++)
+            d = fmax(d, fabs(a.cycle[k].gait - b.cycle[k].gait));
+        printf("%s: per-cycle gait with and without gravity differs by %.3g mm; 30 deg uphill "
+               "at mu 0.1: %.6g mm per cycle, level %.6g mm\n", f, d, c.gait_mean, a.gait_mean);
+        CHECK(a.n_cycles == 12 && b.n_cycles == 12 && d < 1e-9);
+        CHECK(c.gait_mean < -1.0);
+        kc_run_free(&a);
+        kc_run_free(&b);
+        kc_run_free(&c);
+    }
+}
 
 /* The rigid anchors with the free paths and all the mass in the end plates (35 and 35 g, the
  * middle plate and the segments massless) are the model before the elastic anchors and the
@@ -559,6 +604,7 @@ static const check_case cases[] = {
     CHECK_CASE(test_light_robot),
     CHECK_CASE(test_cache),
     CHECK_CASE(test_ode_long),
+    CHECK_CASE(test_axis_weight),
     CHECK_CASE(test_no_ode),
     CHECK_CASE(test_com_still_analytic),
     CHECK_CASE(test_com_still_ode),

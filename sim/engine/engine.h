@@ -104,7 +104,11 @@ typedef struct {
                                          mass in the jumps) */
     kc_stages stages;                 /* path, anchor_design, kinematics, analytic, ode, trace */
     long steps;                       /* time steps of the engine that counts */
-    long ode_messages;                /* ODE solver messages during the run (LCP errors) */
+    long ode_messages;                /* steps taken with ODE's best guess at a degenerate
+                                         constraint problem, after every retry (world.h
+                                         lcp_unresolved) */
+    long lcp_retries;                 /* solves repeated with more regularisation after an
+                                         ODE message (world.h), most of them cured */
     long steps_ideal;                 /* time steps of the analytic engine */
     long kin_cycles;                  /* cycles whose kinematics were computed (the engine
                                          that counts); the others replayed a computed one */

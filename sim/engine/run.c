@@ -38,7 +38,8 @@ typedef struct {
     double lt_min, lt_max; /* mm */
     double pipe_radius;    /* mm, +inf without a pipe */
     int axial_load;        /* gravity has a component along the pipe */
-    int lateral_load;      /* ... and across it: without contact the robot falls */
+    int lateral_load;      /* ... and across it, on the free body: without contact it falls
+                              (on the axis support the joint carries it: world.h) */
     kc_anchor_tables tabs; /* the elastic anchors (the robot's and the chain's loads) */
     double el[KC_CHAIN_MAX][EL_KEY]; /* their parameters, for the run cache's keys */
     double mass;           /* g, the robot's total */
@@ -160,7 +161,8 @@ static int make_setup(const kc_def *sc, setup *s, kc_engine *cache, kc_run_resul
         return kc_error_set(err, KC_ESCENE, "segments", NULL, "%s", kc_strerror(st));
     s->pipe_radius = isnan(sc->pipe_radius) ? INFINITY : sc->pipe_radius;
     s->axial_load = sc->gravity > 0 && sin(sc->pipe_incline * DEG) != 0.0;
-    s->lateral_load = sc->gravity > 0 && cos(sc->pipe_incline * DEG) != 0.0;
+    s->lateral_load = sc->gravity > 0 && cos(sc->pipe_incline * DEG) != 0.0 &&
+                      sc->robot_support == KC_SUPPORT_FREE;
     for (int i = 0; i < sc->n_segments; i++) /* the pipe must hold the retracted robot */
         if (!(s->pipe_radius > s->seg[i].R)) {
             char allowed[96];
@@ -638,6 +640,7 @@ typedef struct lane {
     double cap_time, cap_sum; /* s, N s: time some group held, its friction capacity mu N */
     long escapes;         /* ode: quasi-static steps redone with the real inertia (world.h) */
     long unsettled;       /* ode, free body: steps not at rest after KC_WORLD_SETTLE_MAX solves */
+    long lcp_retries, lcp_unresolved; /* ode: the world's counters (world.h) */
     double rel_min[KC_CHAIN_MAX], rel_max[KC_CHAIN_MAX]; /* mm, x_head - x_tip per group */
     int last_holder;      /* the last group that held (-1: none yet) */
     long holder_changes;  /* changes from one holding group to another */
@@ -953,6 +956,8 @@ static int run_lane(const setup *s, int ode, const kc_observer *obs, int n_obs,
         kc_world_get_stats(ln->e.w, &ws);
         ln->escapes = ws.escape_redos;
         ln->unsettled = ws.settle_unconverged;
+        ln->lcp_retries = ws.lcp_retries;
+        ln->lcp_unresolved = ws.lcp_unresolved;
     }
     kc_world_destroy(ln->e.w);
     if (cache && !st && kc_drive_get_stats(&ln->drv).from_start && kc_drive_replaying(&ln->drv)) {
@@ -1077,11 +1082,11 @@ static int run_setup(const kc_def *sc, kc_engine *eng, const kc_observer *obs, i
     /* the ode engine needs a pipe; without one nothing can touch and ODE is not started */
     r->ode = sc->engine == KC_ENGINE_ODE && isfinite(s->pipe_radius);
     lane *ln = eng->ln;
-    long msg0 = kc_world_message_count();
     st = run_lane(s, 0, obs, r->ode ? 0 : n_obs, eng, ideal, &ln[0]);
     if (!st && r->ode)
         st = run_lane(s, 1, obs, n_obs, eng, r->cycle, &ln[1]);
-    r->ode_messages = kc_world_message_count() - msg0;
+    r->ode_messages = r->ode ? ln[1].lcp_unresolved : 0;
+    r->lcp_retries = r->ode ? ln[1].lcp_retries : 0;
     if (!st && !r->ode)
         memcpy(r->cycle, ideal, (size_t)nc * sizeof *ideal);
     const lane *shown = &ln[r->ode];

@@ -170,11 +170,11 @@ static const kc_schema_entry schema[] = {
     {.key = "pipe.mu", .type = KC_TYPE_FLOAT, .unit = "-", DEFAULT("0.6"),
      INTERVAL(0, 0, 100, 0), .offset = SCENE(pipe_mu),
      .doc = "Coulomb friction coefficient between foam and pipe"},
-    {.key = "pipe.friction", .type = KC_TYPE_STRING, .unit = "-", DEFAULT("pyramid"),
+    {.key = "pipe.friction", .type = KC_TYPE_STRING, .unit = "-", DEFAULT("cone"),
      .range_kind = KC_RANGE_CHOICES, .choices = friction_choices, .offset = SCENE(pipe_friction),
      .doc = "\"cone\": Coulomb's isotropic law, |f| <= mu N in every direction (solved as an "
-            "active set: 1.6x the ODE time, cycle-to-cycle noise, README); \"pyramid\": axial and "
-            "circumferential friction bounded separately (a 45 deg load holds up to 1.41 mu N)"},
+            "active set, README); \"pyramid\": ODE's own, axial and circumferential friction "
+            "bounded separately (a 45 deg load holds up to 1.41 mu N)"},
     {.key = "pipe.incline", .type = KC_TYPE_FLOAT, .unit = "deg", DEFAULT("0"),
      INTERVAL(-90, 0, 90, 0), .offset = SCENE(pipe_incline),
      .doc = "pipe axis from horizontal; > 0: the robot crawls uphill"},

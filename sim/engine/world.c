@@ -47,7 +47,15 @@
  * aborted the process (assertion in dxLDLTRemove) */
 #define QS_MASS_MIN 1e-3
 #define RECENTER_M 1e-3 /* m: the body is moved back to x = 0 beyond this */
-#define RETRY_BOOST 100.0 /* regularisation of a step retried after an LCP message */
+/* A solve after which ODE reported a degenerate constraint problem is repeated with 10 times
+ * the regularisation, and with 10 times more while ODE still reports one, up to 1000 times
+ * (then the step is taken: lcp_unresolved). The least that cures it: a retry's solution is
+ * that of a softer problem, and it slips more (the prototype with rigid anchors and the
+ * cone, 100 cycles, 18 retries: a per-cycle gait spread of 0.015 mm, against 0.33 mm with
+ * one retry at 100 times; with the elastic anchors 1e-8 mm either way; 2 or 3 times, not
+ * better than 10). */
+#define RETRY_BOOST 10.0
+#define RETRY_BOOST_MAX 1000.0
 #define QS_ESCAPE_SPEED 10.0 /* mm/s: beyond the kinematic speeds, a quasi-static step is lost */
 /* Cone friction (see world.h and cone_check). A tip whose slip was faster than SLIDE_SPEED
  * slid: 1e-6 m/s = 1e-3 mm/s, 1000 times the creep of a stuck tip at 1 N in quasi-static
@@ -680,8 +688,10 @@ static int attempt(kc_world *w, int qs, double boost)
     for (int k = 0; k < d->n_tips; k++)
         tip_contact(w, &w->tips[k]);
     double m = d->mass * MM; /* kg */
-    dBodyAddForce(w->body, m * d->gravity[0] + w->force[0], m * d->gravity[1] + w->force[1],
-                  m * d->gravity[2] + w->force[2]);
+    /* on the axis joint gravity's lateral part is the joint's (world.h) */
+    double gy = d->axis_joint ? 0.0 : d->gravity[1], gz = d->axis_joint ? 0.0 : d->gravity[2];
+    dBodyAddForce(w->body, m * d->gravity[0] + w->force[0], m * gy + w->force[1],
+                  m * gz + w->force[2]);
     dBodyAddTorque(w->body, w->torque[0], w->torque[1], w->torque[2]);
     w->stats.solves++;
     return dWorldStep(w->world, d->dt); /* 1 on success, 0 if out of working memory */
@@ -791,9 +801,9 @@ static int spec_check(kc_world *w)
     return n;
 }
 
-/* Solve the step from s: ODE's step, once more with more regularisation after an ODE message
+/* Solve the step from s: ODE's step, again with more regularisation after an ODE message
  * (the Dantzig solver met a degenerate problem and took a best guess: once in about 200
- * prototype cycles, and a rare step then slipped by a millimetre), again with the points the
+ * prototype cycles, and a rare step then slipped by a millimetre; RETRY_BOOST), again with the points the
  * free body's motion brought into the wall (spec_check, at most KC_WORLD_SPEC_PASSES times),
  * and for the cone again with realigned friction directions until every tip is inside its
  * cone. Returns ODE's 1/0. */
@@ -805,10 +815,15 @@ static int solve(kc_world *w, int qs, const body_start *s)
             body_restore(w, s);
         long msg0 = ode_messages;
         ok = attempt(w, qs, 1.0);
-        if (ok && ode_messages > msg0) {
+        for (double b = RETRY_BOOST; ok && ode_messages > msg0; b *= RETRY_BOOST) {
+            if (b > RETRY_BOOST_MAX) {
+                w->stats.lcp_unresolved++;
+                break;
+            }
             body_restore(w, s);
             w->stats.lcp_retries++;
-            ok = attempt(w, qs, RETRY_BOOST);
+            msg0 = ode_messages;
+            ok = attempt(w, qs, b);
         }
         if (!ok)
             return ok;

@@ -14,7 +14,13 @@
  *    touches the pipe carries it: it sags onto its contacts, tilts, rests or slides;
  *  - 1, the axis joint (the engine's robot.support = "axis", its default): a piston
  *    joint to the static world keeps the body on the pipe axis, free only along and about x;
- *    gravity's lateral part is carried by the joint.
+ *    gravity's lateral part is carried by the joint. It is not applied to the body at all:
+ *    the ideal joint's reaction cancels it exactly (it acts at the centre of mass, on the
+ *    axis: no torque about x), while applied it pressed the joint's rows, whose compliance
+ *    (WORLD_CFM, world.c) then let the quasi-static body creep sideways at about 0.7 mm/s
+ *    in every step; the cone (below) read that creep as slip at the tips, in a pattern that
+ *    turned with the robot: a per-cycle gait with rigid anchors varying by 0.7 mm, and by
+ *    0.0066 mm even with the pyramid (tests/test_run.c, test_axis_weight).
  * Its internal shape is imposed kinematically by the caller, who sets each contact point's
  * position and velocity relative to the robot frame before every step, and its mass and
  * inertia (kc_world_set_mass) when the shape moves the centre of mass: the caller then
@@ -199,7 +205,10 @@ typedef struct {
     long cone_redos;       /* cone: solves repeated with realigned friction directions */
     long cone_unconverged; /* cone: solves whose last pass was still inconsistent (above) */
     long escape_redos;     /* quasi-static steps redone with the real inertia */
-    long lcp_retries;      /* solves repeated after an ODE message (see step) */
+    long lcp_retries;      /* solves repeated after an ODE message, with more
+                              regularisation (world.c, RETRY_BOOST) */
+    long lcp_unresolved;   /* steps taken although the last of those retries still got an
+                              ODE message: ODE's best guess at a degenerate problem */
     long contact_redos;    /* free body: solves repeated with the points its motion brought
                               into the wall (KC_WORLD_SPEC_PASSES) */
     long settle_solves;    /* free body, quasi-static: solves that brought it to rest */

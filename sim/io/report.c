@@ -522,6 +522,7 @@ json_t *kc_run_json(const kc_scene *sc, const kc_run_result *r)
     json_object_set_new(root, "steps_analytic", json_integer(r->steps_ideal));
     json_object_set_new(root, "kinematic_cycles", json_integer(r->kin_cycles));
     json_object_set_new(root, "ode_messages", json_integer(r->ode_messages));
+    json_object_set_new(root, "lcp_retries", json_integer(r->lcp_retries));
     json_t *warnings = json_array();
     for (int k = 0; k < r->n_warnings; k++)
         json_array_append_new(warnings, json_string(r->warnings[k]));
