@@ -882,9 +882,13 @@ static void test_crawl_edges(void)
         if (ok[k])
             CHECKC(fabs(r[k].gait_mean / G - 1.0) < 0.05, "%s: gait %.6g", ode[k].name,
                    r[k].gait_mean);
-    if (ok[16]) /* 1 g at fine steps: as at the default step, within 1 % of the ideal gait */
-        CHECKC(fabs(r[16].gait_mean / G - 1.0) < 0.01 && r[16].ode_messages == 0,
-               "%s: gait %.6g, %ld ODE messages", ode[16].name, r[16].gait_mean, r[16].ode_messages);
+    if (ok[16]) /* 1 g at fine steps: as at the default step, within 1 % of the ideal gait; no
+                 * step kept a degenerate solve, and the retries that cured them are rare
+                 * (measured: 20 in 5338 steps) */
+        CHECKC(fabs(r[16].gait_mean / G - 1.0) < 0.01 && r[16].ode_messages == 0 &&
+                   r[16].lcp_retries <= r[16].steps / 100,
+               "%s: gait %.6g, %ld degenerate steps kept, %ld retries in %ld steps", ode[16].name,
+               r[16].gait_mean, r[16].ode_messages, r[16].lcp_retries, r[16].steps);
     for (int k = 11; k <= 12; k++) /* quasi-static: the mass hardly matters (10 kg: +2 %) */
         if (ok[k])
             CHECKC(fabs(r[k].gait_mean / G - 1.0) < 0.05, "%s: gait %.6g", ode[k].name,

@@ -555,10 +555,13 @@ static int engine_step(const setup *s, engine *e, const kc_frame *a, const kc_fr
                                      cur->radius[t] - s->pipe_radius);
             c->slip[g] += w * fabs(ts.slip_axial);
             c->slip_circ[g] += w * fabs(ts.slip_circ);
-            /* calm: sticking; under an axial load (gravity on an incline), with a margin */
+            /* calm: sticking; under an axial load (gravity on an incline), with a margin of
+             * the friction law's capacity (the cone: the resultant; the pyramid: each row) */
             double cap = CALM_FRICTION_SHARE * s->sc->pipe_mu * ts.normal;
-            if (fabs(ts.slip_axial) > tol || fabs(ts.slip_circ) > tol ||
-                (s->axial_load && (fabs(ts.friction_axial) > cap || fabs(ts.friction_circ) > cap)))
+            double f = s->sc->pipe_friction == KC_FRICTION_CONE
+                           ? hypot(ts.friction_axial, ts.friction_circ)
+                           : fmax(fabs(ts.friction_axial), fabs(ts.friction_circ));
+            if (fabs(ts.slip_axial) > tol || fabs(ts.slip_circ) > tol || (s->axial_load && f > cap))
                 c->calm = 0;
         }
         for (int g = 0; g < KC_GROUP_RIM; g++) /* the holder: an anchor group */

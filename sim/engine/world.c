@@ -48,14 +48,16 @@
 #define QS_MASS_MIN 1e-3
 #define RECENTER_M 1e-3 /* m: the body is moved back to x = 0 beyond this */
 /* A solve after which ODE reported a degenerate constraint problem is repeated with 10 times
- * the regularisation, and with 10 times more while ODE still reports one, up to 1000 times
- * (then the step is taken: lcp_unresolved). The least that cures it: a retry's solution is
- * that of a softer problem, and it slips more (the prototype with rigid anchors and the
- * cone, 100 cycles, 18 retries: a per-cycle gait spread of 0.015 mm, against 0.33 mm with
- * one retry at 100 times; with the elastic anchors 1e-8 mm either way; 2 or 3 times, not
- * better than 10). */
+ * the regularisation, and with 100 times if ODE still reports one; if that does not cure it
+ * either, the step keeps this last, most regularised guess (counted: lcp_unresolved). The
+ * least that cures it: a retry's solution is that of a softer problem, and it slips more
+ * (the prototype with rigid anchors and the cone, 100 cycles, 18 retries: a per-cycle gait
+ * spread of 0.015 mm, against 0.33 mm with one retry at 100 times; with the elastic anchors
+ * 1e-8 mm either way; 2 or 3 times, not better than 10). Not 1000 times: in a quasi-static
+ * step the friction rows' creep would then be 1e-6 m/s per N (FRICTION_SLIP times the
+ * scales below), the cone's SLIDE_SPEED, and a stuck tip would read as sliding. */
 #define RETRY_BOOST 10.0
-#define RETRY_BOOST_MAX 1000.0
+#define RETRY_BOOST_MAX 100.0
 #define QS_ESCAPE_SPEED 10.0 /* mm/s: beyond the kinematic speeds, a quasi-static step is lost */
 /* Cone friction (see world.h and cone_check). A tip whose slip was faster than SLIDE_SPEED
  * slid: 1e-6 m/s = 1e-3 mm/s, 1000 times the creep of a stuck tip at 1 N in quasi-static
@@ -128,6 +130,7 @@ struct kc_world {
     double qs_scale;           /* QS_INERTIA, smaller for steps below QS_DT_REF */
     double slip;               /* friction slip of this step's contacts, m/s per N */
     int qs_now;                /* the scaled inertia is in use (this pass) */
+    int degenerate;            /* the last solve kept ODE's guess at a degenerate problem */
     double *hold;              /* N, n_tips: per group, the touching tips' friction bounds */
     tip *save;                 /* n_tips: the tips at the step's start (settle) */
     int escaped;               /* the last step was redone with the real inertia (step) */
@@ -688,11 +691,13 @@ static int attempt(kc_world *w, int qs, double boost)
     for (int k = 0; k < d->n_tips; k++)
         tip_contact(w, &w->tips[k]);
     double m = d->mass * MM; /* kg */
-    /* on the axis joint gravity's lateral part is the joint's (world.h) */
-    double gy = d->axis_joint ? 0.0 : d->gravity[1], gz = d->axis_joint ? 0.0 : d->gravity[2];
-    dBodyAddForce(w->body, m * d->gravity[0] + w->force[0], m * gy + w->force[1],
-                  m * gz + w->force[2]);
-    dBodyAddTorque(w->body, w->torque[0], w->torque[1], w->torque[2]);
+    /* on the axis joint the loads' lateral parts (gravity's, an external force's, tilting
+     * torques) are the joint's (world.h) */
+    double keep = d->axis_joint ? 0.0 : 1.0;
+    dBodyAddForce(w->body, m * d->gravity[0] + w->force[0],
+                  keep * (m * d->gravity[1] + w->force[1]),
+                  keep * (m * d->gravity[2] + w->force[2]));
+    dBodyAddTorque(w->body, w->torque[0], keep * w->torque[1], keep * w->torque[2]);
     w->stats.solves++;
     return dWorldStep(w->world, d->dt); /* 1 on success, 0 if out of working memory */
 }
@@ -815,16 +820,14 @@ static int solve(kc_world *w, int qs, const body_start *s)
             body_restore(w, s);
         long msg0 = ode_messages;
         ok = attempt(w, qs, 1.0);
-        for (double b = RETRY_BOOST; ok && ode_messages > msg0; b *= RETRY_BOOST) {
-            if (b > RETRY_BOOST_MAX) {
-                w->stats.lcp_unresolved++;
-                break;
-            }
+        for (double b = RETRY_BOOST; ok && ode_messages > msg0 && b <= RETRY_BOOST_MAX;
+             b *= RETRY_BOOST) {
             body_restore(w, s);
             w->stats.lcp_retries++;
             msg0 = ode_messages;
             ok = attempt(w, qs, b);
         }
+        w->degenerate = ode_messages > msg0; /* uncured: the most regularised guess is kept */
         if (!ok)
             return ok;
         if (spec_left > 0 && spec_check(w)) {
@@ -1127,6 +1130,7 @@ int kc_world_step(kc_world *w)
     memset(w->force, 0, sizeof w->force);
     memset(w->torque, 0, sizeof w->torque);
     w->stats.steps++;
+    w->stats.lcp_unresolved += w->degenerate; /* the solve the step kept */
 
     const dReal *v = dBodyGetLinearVel(w->body), *om = dBodyGetAngularVel(w->body);
     const dReal *q = dBodyGetQuaternion(w->body);

@@ -14,13 +14,17 @@
  *    touches the pipe carries it: it sags onto its contacts, tilts, rests or slides;
  *  - 1, the axis joint (the engine's robot.support = "axis", its default): a piston
  *    joint to the static world keeps the body on the pipe axis, free only along and about x;
- *    gravity's lateral part is carried by the joint. It is not applied to the body at all:
- *    the ideal joint's reaction cancels it exactly (it acts at the centre of mass, on the
- *    axis: no torque about x), while applied it pressed the joint's rows, whose compliance
- *    (WORLD_CFM, world.c) then let the quasi-static body creep sideways at about 0.7 mm/s
- *    in every step; the cone (below) read that creep as slip at the tips, in a pattern that
- *    turned with the robot: a per-cycle gait with rigid anchors varying by 0.7 mm, and by
- *    0.0066 mm even with the pyramid (tests/test_run.c, test_axis_weight).
+ *    gravity's lateral part is carried by the joint. It is not applied to the body at all
+ *    (nor are an external load's lateral parts and tilting torques: kc_world_set_load): the
+ *    support is modelled as carrying the weight alone, the anchors none of it (it acts at
+ *    the centre of mass, on the axis: no torque about x). Applied, it was shared between the
+ *    joint and the touching tips' friction rows in proportion to their compliances, and the
+ *    friction rows are the stiffer (FRICTION_SLIP against WORLD_CFM, world.c): about 98 % of
+ *    the weight hung on the side tips' circumferential friction, which used up their cone
+ *    (|f| <= mu N in every direction, below), not the pyramid's separate axial bound; the
+ *    rigid anchors' per-cycle gait then varied by 0.7 mm with the cone, with the robot's
+ *    turn, and by 0.0066 mm with the pyramid (tests/test_world.c "axis weight",
+ *    tests/test_run.c test_axis_weight).
  * Its internal shape is imposed kinematically by the caller, who sets each contact point's
  * position and velocity relative to the robot frame before every step, and its mass and
  * inertia (kc_world_set_mass) when the shape moves the centre of mass: the caller then
@@ -42,7 +46,7 @@
  *    sticking tip stays fixed in the world while the shape changes and moves the robot.
  *
  * Friction law (def.friction):
- *  - KC_FRICTION_CONE (0; the scene's default is the pyramid, README): |f_t| <= mu N, and a
+ *  - KC_FRICTION_CONE (0; the scene's default): |f_t| <= mu N, and a
  *    sliding tip's friction is mu N against its slip, whatever the direction in the wall's
  *    tangent plane;
  *  - KC_FRICTION_PYRAMID (1): ODE's own law, fdir1 = +x: |f_axial| <= mu N and |f_circ| <= mu N
@@ -207,8 +211,8 @@ typedef struct {
     long escape_redos;     /* quasi-static steps redone with the real inertia */
     long lcp_retries;      /* solves repeated after an ODE message, with more
                               regularisation (world.c, RETRY_BOOST) */
-    long lcp_unresolved;   /* steps taken although the last of those retries still got an
-                              ODE message: ODE's best guess at a degenerate problem */
+    long lcp_unresolved;   /* steps whose kept solve still got an ODE message after those
+                              retries: ODE's best guess at a degenerate problem */
     long contact_redos;    /* free body: solves repeated with the points its motion brought
                               into the wall (KC_WORLD_SPEC_PASSES) */
     long settle_solves;    /* free body, quasi-static: solves that brought it to rest */
@@ -260,7 +264,8 @@ void kc_world_set_dt(kc_world *w, double dt);
 /* An external axial force (N, along +x, at the centre of mass) and torque (N mm, about +x),
  * applied during the next step only; for tests and drives. Non-finite: next step KC_EDOM. */
 void kc_world_set_external(kc_world *w, double force_x, double torque_x);
-/* The same with any force (N) and torque (N mm), world frame, at the centre of mass. */
+/* The same with any force (N) and torque (N mm), world frame, at the centre of mass; on the
+ * axis joint only the axial force and the torque about x act (the joint takes the rest). */
 void kc_world_set_load(kc_world *w, const double force[3], const double torque[3]);
 /* Advance by dt. KC_OK; KC_EDOM if w is NULL or an input was invalid since the last step
  * (reported once; nothing is stepped, the invalid input is not stored); KC_ENOMEM if ODE's
@@ -283,8 +288,8 @@ long kc_world_init_count(void);
 /* ODE's non-fatal messages in the calling thread so far (ODE would print them; they are
  * counted instead, per thread, so that a run counts its own: dSetMessageHandler is installed
  * with the first world). The Dantzig solver reports
- * "LCP internal error" when a step's constraint problem is degenerate; the step is still
- * taken with its best solution. */
+ * "LCP internal error" when a step's constraint problem is degenerate; the world then solves
+ * the step again with more regularisation (lcp_retries, lcp_unresolved in the stats). */
 long kc_world_message_count(void);
 
 #endif

@@ -602,9 +602,10 @@ void kc_run_text(const kc_scene *sc, const kc_run_result *r, FILE *f)
         fprintf(f, "%s %s %.4f s", k ? "," : "", r->stages.name[k], r->stages.seconds[k]);
     fprintf(f, " (%ld steps; kinematics of %ld cycle%s computed, the rest replayed)\n", r->steps,
             r->kin_cycles, r->kin_cycles == 1 ? "" : "s");
-    if (r->ode_messages)
-        fprintf(f, "  note: ODE's LCP solver reported %ld degenerate step%s (taken with its best "
-                   "solution)\n", r->ode_messages, r->ode_messages == 1 ? "" : "s");
+    if (r->lcp_retries)
+        fprintf(f, "  note: %ld solve%s found degenerate by ODE's LCP solver, solved again with "
+                   "more regularisation; %ld step%s kept its best guess\n", r->lcp_retries,
+                r->lcp_retries == 1 ? "" : "s", r->ode_messages, r->ode_messages == 1 ? "" : "s");
 }
 
 void kc_write_cycles_csv(const kc_scene *sc, const kc_run_result *r, FILE *f)

@@ -144,8 +144,9 @@ int main(int argc, char **argv)
         if (!on[c] && (c != AGAINST || against[0]))
             fprintf(stderr, "bench_startup: %s %s failed: %s\n", cmds[c][0],
                     cmds[c][1] ? cmds[c][1] : "",
-                    c == BARE || c == PATH || c == AGAINST ? "stopped (run from the source root)"
-                                                           : "left out");
+                    c == BARE || c == PATH || c == AGAINST
+                        ? "stopped (a crawl binary? run from the source root)"
+                        : "left out");
     }
     if (!on[BARE] || !on[PATH] || (against[0] && !on[AGAINST]))
         return EXIT_FAILED;
