@@ -226,9 +226,10 @@ static void test_ode_long(void)
 
 /* On the axis support the joint carries the weight's lateral part (world.h): in a level pipe
  * the robot crawls the same with and without gravity, cycle by cycle, with both friction
- * laws (applied to the body, the weight pressed the joint's compliant rows and the creep it
- * caused moved the rigid anchors' gait by 0.0066 mm with the pyramid and by up to 0.35 mm per
- * cycle with the cone); in an inclined pipe gravity's axial part still acts (beyond the
+ * laws (applied to the body, the weight hung mostly on the tips' friction, which moved the
+ * rigid anchors' gait by 0.0066 mm with the pyramid and by up to 0.35 mm per cycle with the
+ * cone: test_world "axis weight" checks the tips directly); in an inclined pipe gravity's
+ * axial part still acts (beyond the
  * friction angle, mu = 0.1 at 30 deg, the robot slides down). */
 static void test_axis_weight(void)
 {
