@@ -1019,12 +1019,15 @@ static int settle(kc_world *w, const body_start *s0, double reach)
             break;
         last = moved;
     }
-    if (it == KC_WORLD_SETTLE_MAX) { /* still moving by more than the tolerance: counted and
-                                      * accepted (counted as lost, the cone's passes
-                                      * jittering at the edge of the cone near rest sent
-                                      * holding bodies into real-inertia slides) */
+    if (it == KC_WORLD_SETTLE_MAX) {
+        /* still moving by more than the tolerance: near rest (the cone's passes jittering at
+         * the edge of the cone, the last solve slower than lost()'s escape speed) counted and
+         * accepted; sliding on, lost. All counted as lost, the jitter sent holding bodies
+         * into real-inertia slides; all accepted, a body sliding just above the friction
+         * angle kept 60 solves' slide as one step (on test_world's V of rims at 1.06 of the
+         * angle: 12 to 19 m/s in a step, 4.4 m in 3 s, where 0.028 m/s^2 is right) */
         w->stats.settle_unconverged++;
-        res = 1;
+        res = !lost(w, rest, 0.0);
     }
     kc_world_set_dt(w, dt);
     if (res <= 0) { /* lost or failed */
