@@ -957,9 +957,9 @@ static void omega_between(const dReal *q0, const dReal *q1, double dt, double om
  * the real inertia). The settled forces are the last solve's; the step's motion, reported as
  * its body velocity, the whole way from its start (s0). Each solve's predictions (the cone's
  * bounds and slide directions) come from the solve before it. Returns 1 at rest (or still
- * moving after KC_WORLD_SETTLE_MAX solves: counted); 0 if it is lost (the settling stalled,
- * or nothing touches any more): back at s0's tips for the caller's real-inertia redo; -1 if
- * ODE failed. */
+ * moving slowly after KC_WORLD_SETTLE_MAX solves: counted); 0 if it is lost (the settling
+ * stalled, slides on after KC_WORLD_SETTLE_MAX solves, or nothing touches any more): back at
+ * s0's tips for the caller's real-inertia redo; -1 if ODE failed. */
 static int settle(kc_world *w, const body_start *s0, double reach)
 {
     static const double rest[2] = {0.0, 0.0};
