@@ -71,6 +71,12 @@
 #define ANGLE_TOL 1e-3 /* rad: a sliding tip's friction may be off its slip by this much */
 #define SPEC_TOL 1e-12 /* m: a point further into the wall at the end of a step is a contact */
 #define SETTLE_STALL 0.9 /* settle: a solve moving the body this share of the last one's way */
+/* settle: a body that this many of its settle solves move faster than the escape speed
+ * (lost()) slides, whatever the pace between them. Measured on test_world's rims and the
+ * prototype's free body: settles that came to rest had at most 16 such solves (a tip-over 3,
+ * a held incline 8); a slide just above the friction angle, whose cone passes jitter, 33 to
+ * 54 before one came to rest, and that step kept the whole slide (10 to 20 mm). */
+#define SETTLE_FAST_MAX 20
 
 typedef struct {
     double pos[3];       /* m, outermost point in the robot frame */
@@ -973,7 +979,7 @@ static int settle(kc_world *w, const body_start *s0, double reach)
             w->tips[k].pos[i] += d->dt * w->tips[k].vel[i];
             w->tips[k].vel[i] = 0.0;
         }
-    int it, slow = 0;
+    int it, slow = 0, fast = 0;
     double last = INFINITY, dt = d->dt;
     /* the shape is held: a solve's length decides only how its inertia and dampers resist
      * the settling; below QS_DT_REF the scaled inertia is at its floor and stiff (28 N/mm
@@ -1012,10 +1018,13 @@ static int settle(kc_world *w, const body_start *s0, double reach)
             res = 1;
             break;
         }
-        /* a body that slides on at the same pace solve after solve is not settling: the
-         * contacts do not hold it (back to the step's start, for the real inertia) */
-        slow = moved > SETTLE_STALL * last && lost(w, rest, 0.0) ? slow + 1 : 0;
-        if (slow >= 3)
+        /* a body that slides on at the same pace solve after solve, or in many of them, is
+         * not settling: the contacts do not hold it (back to the step's start, for the real
+         * inertia) */
+        int quick = lost(w, rest, 0.0);
+        fast += quick;
+        slow = moved > SETTLE_STALL * last && quick ? slow + 1 : 0;
+        if (slow >= 3 || fast >= SETTLE_FAST_MAX)
             break;
         last = moved;
     }
