@@ -814,10 +814,10 @@ static int spec_check(kc_world *w)
 
 /* Solve the step from s: ODE's step, again with more regularisation after an ODE message
  * (the Dantzig solver met a degenerate problem and took a best guess: once in about 200
- * prototype cycles, and a rare step then slipped by a millimetre; RETRY_BOOST), again with the points the
- * free body's motion brought into the wall (spec_check, at most KC_WORLD_SPEC_PASSES times),
- * and for the cone again with realigned friction directions until every tip is inside its
- * cone. Returns ODE's 1/0. */
+ * prototype cycles, and a rare step then slipped by a millimetre; RETRY_BOOST), again with
+ * the points the free body's motion brought into the wall (spec_check, at most
+ * KC_WORLD_SPEC_PASSES times), and for the cone again with realigned friction directions
+ * until every tip is inside its cone. Returns ODE's 1/0. */
 static int solve(kc_world *w, int qs, const body_start *s)
 {
     int ok = 0, cone_left = KC_WORLD_CONE_PASSES, spec_left = KC_WORLD_SPEC_PASSES;

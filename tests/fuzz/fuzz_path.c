@@ -58,7 +58,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     return 0;
 }
 
-/* cmd_path's analysis of a loaded scene (kc_paths_run, as crawl path calls it) */
+/* cmd_path's analysis of a loaded scene (kc_paths_run: the kc_paths_segments and
+ * kc_paths_trace that crawl path calls one after the other) */
 static void analyse(const kc_scene *sc)
 {
     static kc_paths p;
